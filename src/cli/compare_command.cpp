@@ -1,11 +1,6 @@
 // cli/compare_command.cpp — `phongrt compare REF TEST`: flags → CompareOptions, heatmap options and
 // thresholds; runs the comparison, prints the report (or JSON), writes the heatmap, and exits 0 when every
 // threshold passes, 1 when one fails.
-#include "commands.h"
-
-#include "phongrt/compare.h"
-#include "phongrt/error.h"
-
 #include <fmt/core.h>
 
 #include <charconv>
@@ -14,6 +9,11 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+
+#include "commands.h"
+#include "phongrt/compare.h"
+#include "phongrt/error.h"
+#include "scene_args.h"
 
 namespace phongrt::cli {
 namespace {
@@ -206,14 +206,14 @@ void add_compare_command(CLI::App& app, Runner& run) {
   cmd->add_option("reference", args->reference, "Reference image (PNG, EXR, TIFF, JPEG, ...)")->required();
   cmd->add_option("test", args->test, "Test image, the same size")->required();
   cmd->add_option("--space", o.space, "Compare linear light or display-encoded values")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, CompareSpace>{{"linear", CompareSpace::linear}, {"encoded", CompareSpace::encoded}},
-          CLI::ignore_case))
+      ->type_name("NAME")
+      ->transform(choices(
+          std::map<std::string, CompareSpace>{{"linear", CompareSpace::linear}, {"encoded", CompareSpace::encoded}}))
       ->default_str("linear");
   cmd->add_option("--alpha", o.alpha, "ignore alpha, or compare only pixels with alpha > 0 in either image")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, CompareAlpha>{{"ignore", CompareAlpha::ignore}, {"mask", CompareAlpha::mask}},
-          CLI::ignore_case))
+      ->type_name("NAME")
+      ->transform(
+          choices(std::map<std::string, CompareAlpha>{{"ignore", CompareAlpha::ignore}, {"mask", CompareAlpha::mask}}))
       ->default_str("ignore");
   cmd->add_option("--layer", o.selection.layer, "EXR layer to compare, e.g. light.key.diffuse");
   cmd->add_option("--channels", o.selection.channels, "1 or 3 channel names inside the layer")
@@ -227,11 +227,11 @@ void add_compare_command(CLI::App& app, Runner& run) {
                   "Mask image, or IMAGE:CHANNEL (render.exr:light.key.visibility): lit >= 0.5, shadowed below");
   cmd->add_option("--heatmap", args->heatmap_path, "Write the per-pixel error, colour-mapped, with a legend");
   cmd->add_option("--colormap", args->heatmap.color_map, "Heatmap colour map")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, ColorMap>{{"viridis", ColorMap::viridis},
-                                                                          {"magma", ColorMap::magma},
-                                                                          {"inferno", ColorMap::inferno},
-                                                                          {"turbo", ColorMap::turbo}},
-                                          CLI::ignore_case))
+      ->type_name("NAME")
+      ->transform(choices(std::map<std::string, ColorMap>{{"viridis", ColorMap::viridis},
+                                                          {"magma", ColorMap::magma},
+                                                          {"inferno", ColorMap::inferno},
+                                                          {"turbo", ColorMap::turbo}}))
       ->default_str("viridis");
   cmd->add_option("--heatmap-max", args->heatmap.scale_max, "Error at the top of the colour bar (0 = the max error)")
       ->check(CLI::Range(0.0, 1e30))

@@ -426,25 +426,22 @@ void add_render_flags(CLI::App* cmd, RenderArgs& a, bool tracing) {
   a.camera_flag = cmd->add_option("--camera", a.camera, "Camera by name or index (default: the scene's first)");
   a.width_flag = cmd->add_option("--width", r.width, "Image width in pixels")->capture_default_str();
   a.height_flag = cmd->add_option("--height", r.height, "Image height in pixels")->capture_default_str();
-  a.shading_flag = cmd->add_option("--shading", r.shading.mode, "Where the reflection model is evaluated")
-                       ->transform(CLI::CheckedTransformer(
-                           std::map<std::string, ShadingMode>{{"phong", ShadingMode::phong},
-                                                              {"gouraud", ShadingMode::gouraud},
-                                                              {"flat", ShadingMode::flat}},
-                           CLI::ignore_case))
-                       ->default_str("phong");
+  a.shading_flag =
+      cmd->add_option("--shading", r.shading.mode, "Where the reflection model is evaluated")
+          ->type_name("NAME")
+          ->transform(choices(std::map<std::string, ShadingMode>{
+              {"phong", ShadingMode::phong}, {"gouraud", ShadingMode::gouraud}, {"flat", ShadingMode::flat}}))
+          ->default_str("phong");
   a.model_flag = cmd->add_option("--model", r.shading.model, "Specular lobe")
-                     ->transform(CLI::CheckedTransformer(
-                         std::map<std::string, ReflectionModel>{{"phong", ReflectionModel::phong},
-                                                                {"blinn-phong", ReflectionModel::blinn_phong}},
-                         CLI::ignore_case))
+                     ->type_name("NAME")
+                     ->transform(choices(std::map<std::string, ReflectionModel>{
+                         {"phong", ReflectionModel::phong}, {"blinn-phong", ReflectionModel::blinn_phong}}))
                      ->default_str("blinn-phong");
-  a.profile_flag = cmd->add_option("--profile", a.profile, "Parity profile: every convention of one engine at once")
-                       ->transform(CLI::CheckedTransformer(
-                           std::map<std::string, ProfileName>{{"classic", ProfileName::classic},
-                                                              {"khr", ProfileName::khr},
-                                                              {"three", ProfileName::three}},
-                           CLI::ignore_case));
+  a.profile_flag =
+      cmd->add_option("--profile", a.profile, "Parity profile: every convention of one engine at once")
+          ->type_name("NAME")
+          ->transform(choices(std::map<std::string, ProfileName>{
+              {"classic", ProfileName::classic}, {"khr", ProfileName::khr}, {"three", ProfileName::three}}));
   a.shininess_flag =
       cmd->add_option("--shininess", a.shininess, "Specular exponent for every material")->check(CLI::Range(0.0f, 1e5f));
   a.ambient_flag =
@@ -462,10 +459,9 @@ void add_render_flags(CLI::App* cmd, RenderArgs& a, bool tracing) {
   cmd->add_option("--threads", r.threads, "Worker threads (0 = all)")->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_option("--exposure", a.output_options.exposure_ev, "Exposure in stops (display formats)")->capture_default_str();
   cmd->add_option("--tonemap", a.output_options.tone_map, "Tone map (display formats)")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, ToneMap>{{"none", ToneMap::none},
-                                                                         {"reinhard", ToneMap::reinhard},
-                                                                         {"aces", ToneMap::aces}},
-                                          CLI::ignore_case))
+      ->type_name("NAME")
+      ->transform(choices(std::map<std::string, ToneMap>{
+          {"none", ToneMap::none}, {"reinhard", ToneMap::reinhard}, {"aces", ToneMap::aces}}))
       ->default_str("none");
   cmd->add_flag("-q,--quiet", a.quiet, "No progress bar, notes, warnings or summary line");
   if (!tracing) {
@@ -481,9 +477,9 @@ void add_render_flags(CLI::App* cmd, RenderArgs& a, bool tracing) {
   a.ao_distance_flag = cmd->add_option("--ao-distance", r.shading.ao_distance, "How far ambient occlusion rays look");
   cmd->add_option("--seed", r.seed, "Seed of the sample patterns")->capture_default_str();
   cmd->add_option("--filter", r.filter, "Pixel filter")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, PixelFilter>{{"box", PixelFilter::box}, {"gaussian", PixelFilter::gaussian}},
-          CLI::ignore_case))
+      ->type_name("NAME")
+      ->transform(
+          choices(std::map<std::string, PixelFilter>{{"box", PixelFilter::box}, {"gaussian", PixelFilter::gaussian}}))
       ->default_str("box");
   cmd->add_option("--checkpoint", a.checkpoint, "Save finished tiles here periodically and when interrupted");
   cmd->add_option("--checkpoint-interval", a.checkpoint_interval, "Seconds between checkpoints")
@@ -491,10 +487,9 @@ void add_render_flags(CLI::App* cmd, RenderArgs& a, bool tracing) {
       ->check(CLI::Range(0.0, 1e6));
   cmd->add_option("--resume", a.resume, "Continue the render saved in this checkpoint");
   cmd->add_option("--bvh-quality", a.accel.quality, "Embree BVH build quality")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, BvhQuality>{{"low", BvhQuality::low},
-                                                                            {"medium", BvhQuality::medium},
-                                                                            {"high", BvhQuality::high}},
-                                          CLI::ignore_case))
+      ->type_name("NAME")
+      ->transform(choices(std::map<std::string, BvhQuality>{
+          {"low", BvhQuality::low}, {"medium", BvhQuality::medium}, {"high", BvhQuality::high}}))
       ->default_str("medium");
   cmd->add_flag("--compact", a.accel.compact, "Smaller BVH (about a third less memory, about 20% slower)");
   cmd->add_flag("--no-robust", a.no_robust, "Embree's faster, non-watertight triangle test (rare specks at edges)");
