@@ -45,6 +45,7 @@ add_library(phongrt_lib STATIC
   src/shading.cpp
   src/shapes.cpp
   src/solar.cpp
+  src/study.cpp
   src/surface.cpp
   src/texture_io.cpp
   src/timezone.cpp
@@ -61,9 +62,11 @@ target_link_libraries(phongrt_lib
 
 # The command-line program: argument parsing only.
 add_executable(phongrt
+  src/cli/cli_util.cpp
   src/cli/main.cpp
   src/cli/progress.cpp
   src/cli/render_command.cpp
+  src/cli/study_command.cpp
 )
 target_link_libraries(phongrt PRIVATE phongrt_lib phongrt_warnings CLI11::CLI11 fmt::fmt)
 

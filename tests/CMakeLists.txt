@@ -14,6 +14,7 @@ add_executable(phongrt_tests
   test_scene_load.cpp
   test_shapes.cpp
   test_solar.cpp
+  test_study.cpp
   test_surface.cpp
   test_timezone.cpp
 )

@@ -60,5 +60,61 @@ expect_exit 0 "$phongrt" render -q -o "$tmp/e.exr" --width 32 --height 18 --shad
 [[ -s "$tmp/e.exr" ]] || fail "no EXR written"
 expect_exit 0 "$phongrt" render -q -o "$tmp/f.jpg" --width 32 --height 18 --shading flat --no-shadows --ambient 0.2
 
+# Sun studies: bad site, times, dates and zones are one-line errors (exit 2) that write nothing.
+place=(--lat 47.3769 --lon 8.5417 --width 32 --height 18)
+site=("${place[@]}" --tz Europe/Zurich --date 2024-12-21)
+expect_exit 0 "$phongrt" study --help
+grep -q -- '--lat' "$tmp/out" || fail "study --help does not list --lat"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" --lat 91 --lon 8 --tz +1 --date 2024-12-21; expect_one_error_line
+grep -q 'latitude' "$tmp/err" || fail "a bad latitude's error does not say so: $(cat "$tmp/err")"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --step 0; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --step abc; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --from 15:00 --to 09:00; expect_one_error_line
+grep -q 'start time is after the end time' "$tmp/err" || fail "from > to: $(cat "$tmp/err")"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --from 9:60 --to 10:00; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --from 09:00; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${place[@]}" --tz +1 --date 2024-02-30; expect_one_error_line
+grep -q 'date' "$tmp/err" || fail "a bad date's error does not say so: $(cat "$tmp/err")"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${place[@]}" --tz +1 --date 21.12.2024; expect_one_error_line
+grep -q 'YYYY-MM-DD' "$tmp/err" || fail "a bad date's error does not say so: $(cat "$tmp/err")"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --end-date 2024-12-01; expect_one_error_line
+grep -q 'last date is before' "$tmp/err" || fail "end before start: $(cat "$tmp/err")"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${place[@]}" --date 2024-12-21 --tz Mars/Olympus_Mons; expect_one_error_line
+grep -q 'Mars/Olympus_Mons' "$tmp/err" || fail "an unknown zone's error does not name it: $(cat "$tmp/err")"
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${place[@]}" --date 2024-12-21 --tz +25; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --frames 5/4; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --name frame.exr; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" --lon 8 --tz +1 --date 2024-12-21; expect_one_error_line
+expect_exit 2 "$phongrt" study "${site[@]}"; expect_one_error_line
+[[ -e "$tmp/s0" ]] && fail "a rejected study wrote its folder"
+
+# A study writes one image per frame, named by its local time, the sun table and the sun-hours map.
+expect_exit 0 "$phongrt" study -o "$tmp/s1" "${site[@]}" --from 09:00 --to 11:00 --step 60 --sun-diameter 0.53 --shadow-samples 4
+for f in frame_2024-12-21T0900.exr frame_2024-12-21T1000.exr frame_2024-12-21T1100.exr sun.csv sun_hours.exr sun_hours.png; do
+  [[ -s "$tmp/s1/$f" ]] || fail "study wrote no $f"
+done
+[[ $(wc -l <"$tmp/s1/sun.csv") -eq 4 ]] || fail "sun.csv should have a header and 3 rows: $(cat "$tmp/s1/sun.csv")"
+head -1 "$tmp/s1/sun.csv" | grep -qx 'frame,time,azimuth_deg,elevation_deg' || fail "sun.csv header: $(head -1 "$tmp/s1/sun.csv")"
+grep -q '^1,2024-12-21T10:00:00+01:00,' "$tmp/s1/sun.csv" || fail "sun.csv lacks the 10:00 row: $(cat "$tmp/s1/sun.csv")"
+grep -q 'sun_hours.exr' "$tmp/out" || fail "study summary does not name the map: $(cat "$tmp/out")"
+expect_exit 0 "$phongrt" study -q -o "$tmp/s2" "${site[@]}" --from 09:00 --to 10:00 --name 'f%05d.png'
+[[ -s "$tmp/s2/f00000.png" && -s "$tmp/s2/f00001.png" ]] || fail "%05d frame names were not used"
+
+# Slices of a study, merged, give the full run's map byte for byte; merge refuses an incomplete set.
+study=("${site[@]}" --step 45 --spp 2 --sun-diameter 0.53 --shadow-samples 3 --no-frames -q)
+expect_exit 0 "$phongrt" study -o "$tmp/full" "${study[@]}"
+expect_exit 0 "$phongrt" study -o "$tmp/parts" "${study[@]}" --frames 1/2
+expect_exit 0 "$phongrt" study -o "$tmp/parts" "${study[@]}" --frames 2/2
+[[ -s "$tmp/parts/sun_hours.part-1-of-2.exr" && -s "$tmp/parts/sun_hours.part-2-of-2.exr" ]] || fail "no slice maps"
+[[ -e "$tmp/parts/sun_hours.exr" ]] && fail "a slice wrote the full map"
+expect_exit 0 "$phongrt" study merge "$tmp/parts" -o "$tmp/merged"
+cmp -s "$tmp/full/sun_hours.exr" "$tmp/merged/sun_hours.exr" || fail "merged sun_hours.exr differs from the full run's"
+cmp -s "$tmp/full/sun_hours.png" "$tmp/merged/sun_hours.png" || fail "merged sun_hours.png differs from the full run's"
+expect_exit 2 "$phongrt" study merge "$tmp/parts/sun_hours.part-1-of-2.exr" -o "$tmp/m2"; expect_one_error_line
+expect_exit 0 "$phongrt" study -o "$tmp/other" "${study[@]}" --north 30 --frames 2/2
+expect_exit 2 "$phongrt" study merge "$tmp/parts/sun_hours.part-1-of-2.exr" "$tmp/other/sun_hours.part-2-of-2.exr" -o "$tmp/m3"
+expect_one_error_line
+expect_exit 2 "$phongrt" study merge "$tmp/full/sun.csv" -o "$tmp/m4"; expect_one_error_line
+
 if [[ $failures -gt 0 ]]; then echo "$failures CLI check(s) failed"; exit 1; fi
 echo "all CLI checks passed"

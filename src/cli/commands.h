@@ -11,5 +11,6 @@ namespace phongrt::cli {
 using Runner = std::function<int()>;
 
 void add_render_command(CLI::App& app, Runner& run);
+void add_study_command(CLI::App& app, Runner& run);
 
 }  // namespace phongrt::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   cli::Runner run;
   cli::add_render_command(app, run);
+  cli::add_study_command(app, run);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,872 @@
+// study.cpp — sun and shadow studies: the frame schedule, the sun light per frame, the render loop over
+// cached primary hits, exact sun-hours tallies and their merge, the tallies' EXR and false-colour PNG, the
+// sun table and the frames' file names.
+#include "phongrt/study.h"
+
+#include "phongrt/error.h"
+#include "phongrt/scene_load.h"
+#include "phongrt/version.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <set>
+
+namespace phongrt {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
+
+// A pixel's tally over every frame of the largest study stays below 2^32.
+static_assert(uint64_t(kMaxStudySamplesPerPixel) * kMaxStudyFrames <= std::numeric_limits<uint32_t>::max());
+
+[[noreturn]] void fail(const std::string& message) { throw Error("", "study options", message); }
+
+bool finite_colour(Color c) { return is_finite(c) && c.r >= 0.0f && c.g >= 0.0f && c.b >= 0.0f; }
+
+int64_t day_number(const CivilDate& d) { return days_from_civil(d.year, d.month, d.day); }
+
+CivilDate date_of_day(int64_t day) {
+  const CivilTime t = civil_from_utc(UtcTime{static_cast<double>(day) * 86400.0});
+  return {t.year, t.month, t.day};
+}
+
+// Shadow rays per pixel sample that the sun gets (shading traces one for a sun without extent).
+uint32_t sun_rays_per_sample(const StudyOptions& options) {
+  return options.sun_angular_diameter_deg > 0.0 ? static_cast<uint32_t>(options.sun_shadow_samples) : 1u;
+}
+
+int study_days(const StudySchedule& s) {
+  return static_cast<int>((day_number(s.last_date) - day_number(s.first_date)) / s.day_step + 1);
+}
+
+// 64-bit FNV-1a (Fowler, Noll, Vo): a stable hash of bytes, the same on every machine of one endianness.
+struct Fnv1a {
+  uint64_t h = 14695981039346656037ull;
+  void add(const void* data, size_t n) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= bytes[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <typename T>
+  void add_vector(const std::vector<T>& v) {
+    const uint64_t n = v.size();
+    add(&n, sizeof n);
+    if (!v.empty()) add(v.data(), v.size() * sizeof(T));
+  }
+};
+
+std::string hex64(uint64_t v) { return fmt::format("{:016x}", v); }
+
+}  // namespace
+
+void validate_study_options(const StudyOptions& o) {
+  const SiteLocation& site = o.site;
+  if (!(std::abs(site.latitude_deg) <= 90.0)) fail(fmt::format("latitude {} is outside [-90, 90] degrees", site.latitude_deg));
+  if (!(std::abs(site.longitude_deg) <= 180.0)) {
+    fail(fmt::format("longitude {} is outside [-180, 180] degrees", site.longitude_deg));
+  }
+  if (!std::isfinite(site.elevation_m) || site.elevation_m < -1000.0 || site.elevation_m > 10000.0) {
+    fail("site elevation must be in [-1000, 10000] m");
+  }
+  const StudySchedule& s = o.schedule;
+  validate_civil_time({s.first_date.year, s.first_date.month, s.first_date.day, 0, 0, 0.0}, "first date");
+  validate_civil_time({s.last_date.year, s.last_date.month, s.last_date.day, 0, 0, 0.0}, "last date");
+  if (day_number(s.last_date) < day_number(s.first_date)) fail("the last date is before the first date");
+  if (s.day_step < 1 || s.day_step > 3660) fail("the day step must be 1..3660 days");
+  if (day_number(s.last_date) - day_number(s.first_date) > 366 * 100) fail("a study may span at most 100 years");
+  if (s.step_minutes < 1 || s.step_minutes > 1440) fail("the time step must be 1..1440 minutes");
+  if (s.window == DayWindow::clock) {
+    if (s.from_minutes < 0 || s.from_minutes >= 1440) fail("the start time must be 00:00..23:59");
+    if (s.to_minutes < 0 || s.to_minutes >= 1440) fail("the end time must be 00:00..23:59");
+    if (s.from_minutes > s.to_minutes) fail("the start time is after the end time");
+  }
+  if (o.slice.count < 1 || o.slice.count > kMaxStudyFrames || o.slice.index < 1 || o.slice.index > o.slice.count) {
+    fail(fmt::format("frame slice {}/{} is not one of 1/n..n/n", o.slice.index, o.slice.count));
+  }
+  if (!(o.sun_angular_diameter_deg >= 0.0 && o.sun_angular_diameter_deg <= 20.0)) {
+    fail("the sun's angular diameter must be in [0, 20] degrees (the real sun: 0.53)");
+  }
+  if (o.sun_shadow_samples < 1 || o.sun_shadow_samples > kMaxStudySamplesPerPixel) {
+    fail(fmt::format("sun shadow samples must be 1..{}", kMaxStudySamplesPerPixel));
+  }
+  if (!(o.sun_intensity >= 0.0f && std::isfinite(o.sun_intensity))) fail("the sun's intensity must be finite and >= 0");
+  if (!finite_colour(o.sun_color) || !finite_colour(o.sky_ambient)) fail("sun and sky colours must be finite and >= 0");
+  if (!std::isfinite(o.north.north_deg) || std::abs(o.north.north_deg) > 360.0) fail("north must be in [-360, 360] degrees");
+  if (o.zone.types.empty()) fail("the time zone has no local time type");
+  validate_render_options(o.render);
+  if (int64_t(o.render.spp) * sun_rays_per_sample(o) > kMaxStudySamplesPerPixel) {
+    fail(fmt::format("spp x sun shadow samples = {} exceeds {}", int64_t(o.render.spp) * sun_rays_per_sample(o),
+                     kMaxStudySamplesPerPixel));
+  }
+}
+
+std::vector<StudyFrame> study_frames(const StudyOptions& options) {
+  validate_study_options(options);
+  const StudySchedule& s = options.schedule;
+  const double half_step_s = 30.0 * s.step_minutes;
+  std::vector<StudyFrame> frames;
+  for (int64_t day = day_number(s.first_date); day <= day_number(s.last_date); day += s.day_step) {
+    const CivilDate date = date_of_day(day);
+    int first = s.from_minutes, last = s.to_minutes;
+    // Sunrise to sunset: the day's grid, kept where a frame's interval overlaps [sunrise, sunset].
+    double rise = -std::numeric_limits<double>::infinity(), set = std::numeric_limits<double>::infinity();
+    if (s.window == DayWindow::sunrise_to_sunset) {
+      const SunTimes times = sun_times(date, options.zone, options.site, options.solar);
+      if (times.kind == DayKind::polar_night) continue;
+      if (times.sunrise) rise = times.sunrise->unix_seconds;
+      if (times.sunset) set = times.sunset->unix_seconds;
+      first = 0;
+      last = 1439;
+    }
+    for (int minute = first; minute <= last; minute += s.step_minutes) {
+      const CivilTime local{date.year, date.month, date.day, minute / 60, minute % 60, 0.0};
+      const ResolvedLocalTime resolved = resolve_local_time(options.zone, local);
+      if (resolved.kind == LocalTimeKind::skipped) continue;  // the clocks never show it
+      const double t = resolved.utc.unix_seconds;
+      if (t + half_step_s <= rise || t - half_step_s >= set) continue;
+      if (frames.size() >= static_cast<size_t>(kMaxStudyFrames)) {
+        fail(fmt::format("the study has more than {} frames", kMaxStudyFrames));
+      }
+      StudyFrame f;
+      f.index = static_cast<int>(frames.size());
+      f.local = local;
+      f.utc = resolved.utc;
+      f.utc_offset_seconds = utc_offset_seconds(options.zone, resolved.utc);
+      f.sun = solar_position(resolved.utc, options.site, options.solar);
+      f.sun_up = f.sun.above_horizon;
+      frames.push_back(f);
+    }
+  }
+  return frames;
+}
+
+std::vector<size_t> slice_frames(const std::vector<StudyFrame>& frames, const FrameSlice& slice) {
+  if (slice.count < 1 || slice.index < 1 || slice.index > slice.count) fail("bad frame slice");
+  std::vector<size_t> indices;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (frames[i].index % slice.count == slice.index - 1) indices.push_back(i);
+  }
+  return indices;
+}
+
+Light study_sun_light(const StudyFrame& frame, const StudyOptions& options) {
+  Light sun;
+  sun.name = kStudySunName;
+  sun.shape = DirectionalLight{sunlight_direction(frame.sun, options.north),
+                               static_cast<float>(glm::radians(options.sun_angular_diameter_deg))};
+  sun.color = options.sun_color;
+  sun.intensity = options.sun_intensity;
+  sun.attenuation = Attenuation::none;
+  sun.shadow_samples = static_cast<int>(sun_rays_per_sample(options));
+  sun.enabled = frame.sun_up;
+  sun.cast_shadows = true;
+  return sun;
+}
+
+void add_study_sun(Scene& scene, const StudyOptions& options) {
+  StudyFrame noon;  // a placeholder until run_study sets each frame's sun
+  noon.sun.elevation_deg = 90.0;
+  if (!options.keep_lights) scene.lights.clear();
+  scene.lights.insert(scene.lights.begin(), study_sun_light(noon, options));
+}
+
+Camera plan_view_camera(const Scene& scene, Vec3 centre, float half_height_m, const SceneNorth& north, int width,
+                        int height) {
+  if (!(half_height_m > 0.0f) || !std::isfinite(half_height_m) || !is_finite(centre) || width < 1 || height < 1) {
+    fail("a plan view needs a finite centre and a positive size");
+  }
+  // True north and the zenith in scene coordinates, by the same convention as the sun's direction.
+  SolarPosition on_horizon_north;
+  const Vec3 to_north = direction_to_sun(on_horizon_north, north);
+  const Vec3 up = north.up == UpAxis::z ? Vec3(0, 0, 1) : Vec3(0, 1, 0);
+  const Bounds bounds = world_bounds(scene);
+  // Above everything: the highest corner of the bounds along `up`, plus a metre.
+  float top = glm::dot(centre, up);
+  if (!bounds.empty()) top = std::max(top, std::max(glm::dot(bounds.lower, up), glm::dot(bounds.upper, up)));
+  const Vec3 eye = centre + (top - glm::dot(centre, up) + 1.0f) * up;
+  Camera camera = look_at(eye, eye - up, to_north, 1.0f);
+  camera.name = "plan";
+  camera.projection = Projection::orthographic;
+  camera.ymag = half_height_m;
+  camera.xmag = half_height_m * static_cast<float>(width) / static_cast<float>(height);
+  return camera;
+}
+
+uint32_t visible_sample_count(float visibility, uint32_t samples) {
+  const double scaled = static_cast<double>(visibility) * samples;
+  const double count = std::nearbyint(scaled);
+  // The film holds Σ_s (k_s · fl(1/shadow samples)) · fl(1/spp): a few float roundings of a whole count,
+  // far below 0.01 of one sample for kMaxStudySamplesPerPixel samples (see test_study).
+  if (!(std::abs(scaled - count) <= 0.01) || count < 0.0 || count > samples) {
+    throw Error("", "study", fmt::format("visibility {} is not a whole number of {} shadow samples", visibility, samples));
+  }
+  return static_cast<uint32_t>(count);
+}
+
+double sun_hours(const SunHoursCounts& c, size_t p) {
+  return static_cast<double>(c.sunlit[p]) * c.step_minutes / (60.0 * c.samples_per_pixel());
+}
+
+double shadow_hours(const SunHoursCounts& c, size_t p) {
+  const uint64_t daylight_samples = uint64_t(c.covered[p]) * c.shadow_samples * c.sun_up_frames;
+  return static_cast<double>(daylight_samples - c.sunlit[p]) * c.step_minutes / (60.0 * c.samples_per_pixel());
+}
+
+double daylight_hours(const SunHoursCounts& c) { return static_cast<double>(c.sun_up_frames) * c.step_minutes / 60.0; }
+
+StudyFingerprint study_fingerprint(const Scene& scene, const std::string& scene_name, const Camera& camera,
+                                   const StudyOptions& options, const std::vector<StudyFrame>& frames) {
+  // The geometry and what decides occlusion (alpha, sides), not appearance.
+  Fnv1a geometry;
+  for (const Mesh& mesh : scene.meshes) {
+    geometry.add_vector(mesh.positions);
+    geometry.add_vector(mesh.indices);
+  }
+  for (const Instance& instance : scene.instances) {
+    geometry.add(&instance.mesh, sizeof instance.mesh);
+    geometry.add(&instance.world_from_object, sizeof instance.world_from_object);
+  }
+  for (const Mesh& mesh : scene.meshes) geometry.add(&mesh.material, sizeof mesh.material);
+  for (const Material& m : scene.materials) {
+    const int alpha_mode = static_cast<int>(m.alpha_mode);
+    geometry.add(&alpha_mode, sizeof alpha_mode);
+    geometry.add(&m.alpha, sizeof m.alpha);
+    geometry.add(&m.alpha_cutoff, sizeof m.alpha_cutoff);
+    geometry.add(&m.double_sided, sizeof m.double_sided);
+  }
+  // The frames' instants and whether the sun was up: this covers the zone, the dates and the times.
+  Fnv1a instants;
+  for (const StudyFrame& f : frames) {
+    instants.add(&f.utc.unix_seconds, sizeof f.utc.unix_seconds);
+    instants.add(&f.sun_up, sizeof f.sun_up);
+  }
+  const RenderOptions& r = options.render;
+  const Mat4 m = rigid_camera_transform(camera.world_from_camera);
+  Json cam = Json::array();
+  for (int c = 0; c < 4; ++c) {
+    for (int k = 0; k < 4; ++k) cam.push_back(m[c][k]);
+  }
+  Json j;
+  j["phongrt"] = std::string(version());
+  j["scene"] = scene_name;
+  j["geometry_fnv1a"] = hex64(geometry.h);
+  j["camera"] = {{"projection", camera.projection == Projection::perspective ? "perspective" : "orthographic"},
+                 {"world_from_camera", cam}, {"yfov", camera.yfov_radians}, {"xmag", camera.xmag},
+                 {"ymag", camera.ymag}, {"aspect", camera.aspect ? *camera.aspect : 0.0f},
+                 {"znear", camera.znear}, {"zfar", camera.zfar}};
+  j["image"] = {{"width", r.width}, {"height", r.height}, {"spp", r.spp},
+                {"filter", r.filter == PixelFilter::box ? "box" : "gaussian"}, {"sigma", r.gaussian_sigma},
+                {"seed", r.seed}, {"shading", static_cast<int>(r.shading.mode)}};
+  j["site"] = {{"latitude_deg", options.site.latitude_deg}, {"longitude_deg", options.site.longitude_deg},
+               {"elevation_m", options.site.elevation_m}, {"pressure_mbar", options.site.pressure_mbar},
+               {"temperature_c", options.site.temperature_c}};
+  j["solar"] = {{"refraction", options.solar.refraction}, {"delta_t_s", options.solar.delta_t_seconds},
+                {"delta_ut1_s", options.solar.delta_ut1_seconds},
+                {"horizon_refraction_deg", options.solar.horizon_refraction_deg}};
+  j["zone"] = options.zone.name;
+  const StudySchedule& s = options.schedule;
+  j["schedule"] = {{"first_date", fmt::format("{:04d}-{:02d}-{:02d}", s.first_date.year, s.first_date.month, s.first_date.day)},
+                   {"last_date", fmt::format("{:04d}-{:02d}-{:02d}", s.last_date.year, s.last_date.month, s.last_date.day)},
+                   {"day_step", s.day_step},
+                   {"window", s.window == DayWindow::clock ? "clock" : "sunrise_to_sunset"},
+                   {"from_minutes", s.window == DayWindow::clock ? s.from_minutes : 0},
+                   {"to_minutes", s.window == DayWindow::clock ? s.to_minutes : 0},
+                   {"step_minutes", s.step_minutes}};
+  j["frames"] = {{"count", frames.size()}, {"instants_fnv1a", hex64(instants.h)}};
+  j["north"] = {{"up", options.north.up == UpAxis::z ? "z" : "y"}, {"north_deg", options.north.north_deg}};
+  j["sun"] = {{"angular_diameter_deg", options.sun_angular_diameter_deg},
+              {"shadow_samples", sun_rays_per_sample(options)}};
+  j["keep_lights"] = options.keep_lights;
+  StudyFingerprint fingerprint;
+  fingerprint.description = j.dump();
+  Fnv1a hash;
+  hash.add(fingerprint.description.data(), fingerprint.description.size());
+  fingerprint.hash = hash.h;
+  return fingerprint;
+}
+
+SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera, const std::vector<StudyFrame>& frames,
+                         const StudyOptions& options, const StudyFrameSink& sink, StudyStats* stats) {
+  validate_study_options(options);
+  if (scene.lights.empty() || scene.lights[0].name != kStudySunName ||
+      !std::holds_alternative<DirectionalLight>(scene.lights[0].shape)) {
+    throw Error("", "study", "the scene has no study sun: call add_study_sun first");
+  }
+  const auto start = Clock::now();
+  const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const std::vector<size_t> mine = slice_frames(frames, options.slice);
+  const uint32_t rays_per_sample = sun_rays_per_sample(options);
+
+  SunHoursCounts counts;
+  counts.width = options.render.width;
+  counts.height = options.render.height;
+  counts.spp = static_cast<uint32_t>(options.render.spp);
+  counts.shadow_samples = rays_per_sample;
+  counts.step_minutes = options.schedule.step_minutes;
+  counts.study_frames = static_cast<uint32_t>(frames.size());
+  counts.days = study_days(options.schedule);
+  counts.slice = options.slice;
+  counts.sunlit.assign(counts.pixel_count(), 0);
+  counts.covered.assign(counts.pixel_count(), 0);
+  StudyStats local_stats;
+  StudyStats& st = stats ? *stats : local_stats;
+  st = {};
+
+  // Progress: the primary trace counts as one frame's worth of work.
+  std::mutex progress_mutex;
+  auto last_report = start - std::chrono::seconds(1);
+  const int total = static_cast<int>(mine.size());
+  const auto report = [&](StudyProgress::Phase phase, int done, double within, bool force) {
+    if (!options.progress) return;
+    std::lock_guard lock(progress_mutex);
+    const auto now = Clock::now();
+    if (!force && now - last_report < std::chrono::milliseconds(100)) return;
+    last_report = now;
+    StudyProgress p;
+    p.phase = phase;
+    p.frames_done = done;
+    p.frames_total = total;
+    const double units = phase == StudyProgress::Phase::tracing_primary_hits ? within : 1.0 + done + within;
+    p.fraction = phase == StudyProgress::Phase::done ? 1.0 : std::clamp(units / (total + 1.0), 0.0, 1.0);
+    p.elapsed_seconds = std::chrono::duration<double>(now - start).count();
+    p.eta_seconds = p.fraction > 0.0 && done > 0 ? p.elapsed_seconds * (1.0 - p.fraction) / p.fraction : 0.0;
+    options.progress(p);
+  };
+
+  RenderOptions render = options.render;
+  render.aovs.add(Aov::light_visibility);
+  render.shading.shadows = true;
+  render.cancel = options.cancel;
+  const auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+
+  // The camera and the geometry do not move: the primary hits, once (with their surface records when
+  // they take at most a quarter of the memory budget).
+  report(StudyProgress::Phase::tracing_primary_hits, 0, 0.0, true);
+  const size_t samples = counts.pixel_count() * counts.spp;
+  st.kept_surfaces = static_cast<double>(samples) * sizeof(SurfacePoint) <= 0.25 * static_cast<double>(default_memory_limit());
+  RenderOptions trace = render;
+  trace.progress = [&](const RenderProgress& p) {
+    report(StudyProgress::Phase::tracing_primary_hits, 0, double(p.tiles_done) / std::max<size_t>(1, p.tiles_total), false);
+  };
+  const auto trace_start = Clock::now();
+  const PrimaryHits hits = trace_primary_hits(scene, accel, camera, trace, st.kept_surfaces);
+  st.trace_seconds = seconds_since(trace_start);
+  st.primary_rays = samples;
+  for (size_t p = 0; p < counts.pixel_count(); ++p) {
+    uint32_t covered = 0;
+    for (uint32_t s = 0; s < counts.spp; ++s) covered += hits.hits[p * counts.spp + s].instance != kNoId ? 1u : 0u;
+    counts.covered[p] = covered;
+  }
+
+  // Per frame: the sun, the sky, the cached hits shaded into one reused film, the sunlit samples tallied.
+  const Color own_ambient = options.keep_lights ? scene.ambient : Color(0.0f);
+  const uint32_t samples_per_pixel = counts.samples_per_pixel();
+  Film film;
+  for (int k = 0; k < total; ++k) {
+    if (cancelled()) {
+      st.cancelled = true;
+      break;
+    }
+    const StudyFrame& frame = frames[mine[k]];
+    scene.lights[0] = study_sun_light(frame, options);
+    render.shading.ambient_light = own_ambient + (frame.sun_up ? options.sky_ambient : Color(0.0f));
+    render.progress = [&, k](const RenderProgress& p) {
+      report(StudyProgress::Phase::rendering_frames, k, double(p.tiles_done) / std::max<size_t>(1, p.tiles_total), false);
+    };
+    const auto frame_start = Clock::now();
+    RenderStats rs;
+    render_hits(scene, &accel, camera, render, hits, film, &rs);
+    if (rs.cancelled) {
+      st.cancelled = true;
+      break;
+    }
+    st.shadow_rays += rs.shadow_rays;
+    ++counts.frames;
+    if (frame.sun_up) {
+      ++counts.sun_up_frames;
+      const float* visibility = film.light_visibility.data();  // light 0, the sun, comes first
+      for (size_t p = 0; p < counts.pixel_count(); ++p) counts.sunlit[p] += visible_sample_count(visibility[p], samples_per_pixel);
+    }
+    st.frames_seconds += seconds_since(frame_start);
+    if (sink) {
+      const auto sink_start = Clock::now();
+      sink(frame, film);
+      st.sink_seconds += seconds_since(sink_start);
+    }
+    report(StudyProgress::Phase::rendering_frames, k + 1, 0.0, k + 1 == total);
+  }
+  report(StudyProgress::Phase::done, counts.frames, 0.0, true);
+  return counts;
+}
+
+SunHoursCounts merge_sun_hours(const std::vector<SunHoursCounts>& parts, const std::vector<std::string>& names) {
+  const auto name = [&](size_t i) { return i < names.size() ? names[i] : "part " + std::to_string(i + 1); };
+  if (parts.empty()) throw Error("", "merge", "no parts to merge");
+  const SunHoursCounts& a = parts.front();
+  std::vector<int> seen(static_cast<size_t>(std::max(1, a.slice.count)), 0);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const SunHoursCounts& b = parts[i];
+    if (b.study_hash != a.study_hash) {
+      throw Error(name(i), "", fmt::format("belongs to another study than {} (study hash {} vs {})", name(0),
+                                           hex64(b.study_hash), hex64(a.study_hash)));
+    }
+    if (b.width != a.width || b.height != a.height || b.spp != a.spp || b.shadow_samples != a.shadow_samples ||
+        b.step_minutes != a.step_minutes || b.study_frames != a.study_frames || b.days != a.days ||
+        b.slice.count != a.slice.count || b.covered != a.covered || b.sunlit.size() != a.sunlit.size()) {
+      throw Error(name(i), "", "has the study's hash but not its image size, samples or coverage");
+    }
+    if (b.slice.index < 1 || b.slice.index > b.slice.count) throw Error(name(i), "", "has no valid slice number");
+    if (++seen[static_cast<size_t>(b.slice.index - 1)] > 1) {
+      throw Error(name(i), "", fmt::format("slice {}/{} is given twice", b.slice.index, b.slice.count));
+    }
+  }
+  for (size_t k = 0; k < seen.size(); ++k) {
+    if (!seen[k]) throw Error("", "merge", fmt::format("slice {}/{} is missing", k + 1, a.slice.count));
+  }
+  SunHoursCounts merged = a;
+  merged.slice = {1, 1};
+  merged.frames = 0;
+  merged.sun_up_frames = 0;
+  std::vector<uint64_t> sum(a.sunlit.size(), 0);
+  for (const SunHoursCounts& part : parts) {
+    merged.frames += part.frames;
+    merged.sun_up_frames += part.sun_up_frames;
+    for (size_t p = 0; p < sum.size(); ++p) sum[p] += part.sunlit[p];
+  }
+  if (merged.frames != merged.study_frames) {
+    throw Error("", "merge", fmt::format("the parts hold {} of the study's {} frames", merged.frames, merged.study_frames));
+  }
+  for (size_t p = 0; p < sum.size(); ++p) merged.sunlit[p] = static_cast<uint32_t>(sum[p]);  // bounded: static_assert
+  return merged;
+}
+
+namespace {
+
+constexpr const char* kSunHoursKind = "phongrt sun hours";
+
+std::string slice_text(const FrameSlice& s) { return fmt::format("{}/{}", s.index, s.count); }
+
+}  // namespace
+
+void write_sun_hours_exr(const std::string& path, const SunHoursCounts& c) {
+  const size_t n = c.pixel_count();
+  if (c.width < 1 || c.height < 1 || c.sunlit.size() != n || c.covered.size() != n) {
+    throw Error(path, "", "the sun-hours tallies do not match their image size", ErrorKind::output);
+  }
+  std::vector<float> sun(n), shadow(n);
+  for (size_t p = 0; p < n; ++p) {
+    sun[p] = static_cast<float>(sun_hours(c, p));
+    shadow[p] = static_cast<float>(shadow_hours(c, p));
+  }
+  write_atomically(path, [&](const std::string& temp) {
+    Imf::Header header(c.width, c.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    const std::pair<const char*, std::string> attributes[] = {
+        {"kind", kSunHoursKind},
+        {"version", std::string(version())},
+        {"study_hash", hex64(c.study_hash)},
+        {"study", c.study_description},
+        {"slice", slice_text(c.slice)},
+        {"frames", std::to_string(c.frames)},
+        {"sun_up_frames", std::to_string(c.sun_up_frames)},
+        {"study_frames", std::to_string(c.study_frames)},
+        {"days", std::to_string(c.days)},
+        {"spp", std::to_string(c.spp)},
+        {"shadow_samples", std::to_string(c.shadow_samples)},
+        {"step_minutes", std::to_string(c.step_minutes)},
+        {"daylight_hours", fmt::format("{}", daylight_hours(c))},
+    };
+    for (const auto& [key, value] : attributes) header.insert(std::string("phongrt:") + key, Imf::StringAttribute(value));
+    Imf::FrameBuffer frame;
+    const size_t row = sizeof(float) * static_cast<size_t>(c.width);
+    const auto add = [&](const char* name, Imf::PixelType type, const void* data) {
+      header.channels().insert(name, Imf::Channel(type));
+      frame.insert(name, Imf::Slice(type, static_cast<char*>(const_cast<void*>(data)), sizeof(float), row));
+    };
+    add("sun_hours", Imf::FLOAT, sun.data());
+    add("shadow_hours", Imf::FLOAT, shadow.data());
+    add("sunlit_samples", Imf::UINT, c.sunlit.data());
+    add("covered_samples", Imf::UINT, c.covered.data());
+    try {
+      Imf::OutputFile file(temp.c_str(), header);
+      file.setFrameBuffer(frame);
+      file.writePixels(c.height);
+    } catch (const std::exception& e) {
+      throw Error(path, "", std::string("cannot write: ") + e.what(), ErrorKind::output);
+    }
+  });
+}
+
+SunHoursCounts read_sun_hours_exr(const std::string& path) {
+  SunHoursCounts c;
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& header = file.header();
+    const auto text = [&](const char* key) -> std::string {
+      const auto* a = header.findTypedAttribute<Imf::StringAttribute>(std::string("phongrt:") + key);
+      if (!a) throw Error(path, key, "is not a phongrt sun-hours file (no phongrt:" + std::string(key) + ")");
+      return a->value();
+    };
+    const auto number = [&](const char* key, uint64_t max) -> uint64_t {
+      const std::string s = text(key);
+      uint64_t v = 0;
+      const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (ec != std::errc() || end != s.data() + s.size() || v > max) {
+        throw Error(path, std::string("phongrt:") + key, "bad value '" + s + "'");
+      }
+      return v;
+    };
+    if (text("kind") != kSunHoursKind) throw Error(path, "phongrt:kind", "is not a phongrt sun-hours file");
+    const std::string hash = text("study_hash");
+    uint64_t h = 0;
+    const auto [hend, hec] = std::from_chars(hash.data(), hash.data() + hash.size(), h, 16);
+    if (hash.size() != 16 || hec != std::errc() || hend != hash.data() + hash.size()) {
+      throw Error(path, "phongrt:study_hash", "bad value '" + hash + "'");
+    }
+    c.study_hash = h;
+    c.study_description = text("study");
+    const std::string slice = text("slice");
+    const size_t slash = slice.find('/');
+    int index = 0, count = 0;
+    const char* sb = slice.data();
+    if (slash == std::string::npos || std::from_chars(sb, sb + slash, index).ptr != sb + slash ||
+        std::from_chars(sb + slash + 1, sb + slice.size(), count).ptr != sb + slice.size() || count < 1 ||
+        count > kMaxStudyFrames || index < 1 || index > count) {
+      throw Error(path, "phongrt:slice", "bad value '" + slice + "'");
+    }
+    c.slice = {index, count};
+    c.study_frames = static_cast<uint32_t>(number("study_frames", kMaxStudyFrames));
+    c.frames = static_cast<uint32_t>(number("frames", c.study_frames));
+    c.sun_up_frames = static_cast<uint32_t>(number("sun_up_frames", c.frames));
+    c.days = static_cast<int>(number("days", 366 * 100 + 1));
+    c.spp = static_cast<uint32_t>(number("spp", kMaxStudySamplesPerPixel));
+    c.shadow_samples = static_cast<uint32_t>(number("shadow_samples", kMaxStudySamplesPerPixel));
+    c.step_minutes = static_cast<int>(number("step_minutes", 1440));
+    if (c.spp < 1 || c.shadow_samples < 1 || c.step_minutes < 1 || c.spp * c.shadow_samples > kMaxStudySamplesPerPixel) {
+      throw Error(path, "", "bad sample counts or time step in the header");
+    }
+    const Imath::Box2i window = header.dataWindow();
+    if (window.min.x != 0 || window.min.y != 0 || window.max.x < 0 || window.max.y < 0 ||
+        window.max.x >= kMaxImageSide || window.max.y >= kMaxImageSide ||
+        int64_t(window.max.x + 1) * (window.max.y + 1) > kMaxImagePixels) {
+      throw Error(path, "", "bad data window");
+    }
+    c.width = window.max.x + 1;
+    c.height = window.max.y + 1;
+    for (const char* name : {"sunlit_samples", "covered_samples"}) {
+      const Imf::Channel* channel = header.channels().findChannel(name);
+      if (!channel || channel->type != Imf::UINT || channel->xSampling != 1 || channel->ySampling != 1) {
+        throw Error(path, name, "missing or not a full-resolution UINT channel");
+      }
+    }
+    c.sunlit.assign(c.pixel_count(), 0);
+    c.covered.assign(c.pixel_count(), 0);
+    Imf::FrameBuffer frame;
+    const size_t row = sizeof(uint32_t) * static_cast<size_t>(c.width);
+    frame.insert("sunlit_samples", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(c.sunlit.data()), sizeof(uint32_t), row));
+    frame.insert("covered_samples", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(c.covered.data()), sizeof(uint32_t), row));
+    file.setFrameBuffer(frame);
+    file.readPixels(window.min.y, window.max.y);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(path, "", std::string("cannot read sun hours: ") + e.what());
+  }
+  // The tallies must be possible: no pixel lit more often than it has samples in daylight.
+  for (size_t p = 0; p < c.pixel_count(); ++p) {
+    if (c.covered[p] > c.spp || uint64_t(c.sunlit[p]) > uint64_t(c.covered[p]) * c.shadow_samples * c.sun_up_frames) {
+      throw Error(path, fmt::format("pixel ({}, {})", p % c.width, p / c.width), "impossible sample counts");
+    }
+  }
+  return c;
+}
+
+namespace {
+
+// A 5×7 bitmap font (rows top to bottom, bit 4 = leftmost column) for the legend: digits, lower-case
+// letters and a little punctuation; unknown characters draw as blanks. Drawn after the classic
+// HD44780 character-LCD glyphs.
+const uint8_t* glyph(char c) {
+  static const uint8_t blank[7] = {};
+  static const uint8_t digits[10][7] = {
+      {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}, {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E},
+      {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}, {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E},
+      {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}, {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E},
+      {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}, {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08},
+      {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}, {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}};
+  static const uint8_t letters[26][7] = {
+      {0x00, 0x00, 0x0E, 0x01, 0x0F, 0x11, 0x0F}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x1E},  // a b
+      {0x00, 0x00, 0x0E, 0x10, 0x10, 0x11, 0x0E}, {0x01, 0x01, 0x0D, 0x13, 0x11, 0x11, 0x0F},  // c d
+      {0x00, 0x00, 0x0E, 0x11, 0x1F, 0x10, 0x0E}, {0x06, 0x09, 0x08, 0x1C, 0x08, 0x08, 0x08},  // e f
+      {0x00, 0x00, 0x0F, 0x11, 0x0F, 0x01, 0x0E}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11},  // g h
+      {0x04, 0x00, 0x0C, 0x04, 0x04, 0x04, 0x0E}, {0x02, 0x00, 0x06, 0x02, 0x02, 0x12, 0x0C},  // i j
+      {0x10, 0x10, 0x12, 0x14, 0x18, 0x14, 0x12}, {0x0C, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E},  // k l
+      {0x00, 0x00, 0x1A, 0x15, 0x15, 0x11, 0x11}, {0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11},  // m n
+      {0x00, 0x00, 0x0E, 0x11, 0x11, 0x11, 0x0E}, {0x00, 0x00, 0x1E, 0x11, 0x1E, 0x10, 0x10},  // o p
+      {0x00, 0x00, 0x0D, 0x13, 0x0F, 0x01, 0x01}, {0x00, 0x00, 0x16, 0x19, 0x10, 0x10, 0x10},  // q r
+      {0x00, 0x00, 0x0E, 0x10, 0x0E, 0x01, 0x1E}, {0x08, 0x08, 0x1C, 0x08, 0x08, 0x09, 0x06},  // s t
+      {0x00, 0x00, 0x11, 0x11, 0x11, 0x13, 0x0D}, {0x00, 0x00, 0x11, 0x11, 0x11, 0x0A, 0x04},  // u v
+      {0x00, 0x00, 0x11, 0x11, 0x15, 0x15, 0x0A}, {0x00, 0x00, 0x11, 0x0A, 0x04, 0x0A, 0x11},  // w x
+      {0x00, 0x00, 0x11, 0x11, 0x0F, 0x01, 0x0E}, {0x00, 0x00, 0x1F, 0x02, 0x04, 0x08, 0x1F}};  // y z
+  static const uint8_t dot[7] = {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C};
+  static const uint8_t comma[7] = {0x00, 0x00, 0x00, 0x00, 0x0C, 0x04, 0x08};
+  static const uint8_t minus[7] = {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00};
+  static const uint8_t slash[7] = {0x00, 0x01, 0x02, 0x04, 0x08, 0x10, 0x00};
+  static const uint8_t lparen[7] = {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02};
+  static const uint8_t rparen[7] = {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08};
+  if (c >= '0' && c <= '9') return digits[c - '0'];
+  if (c >= 'a' && c <= 'z') return letters[c - 'a'];
+  switch (c) {
+    case '.': return dot;
+    case ',': return comma;
+    case '-': return minus;
+    case '/': return slash;
+    case '(': return lparen;
+    case ')': return rparen;
+    default: return blank;
+  }
+}
+
+// An 8-bit RGB canvas for the legend.
+struct Canvas {
+  int width = 0, height = 0;
+  std::vector<uint8_t> rgb;
+
+  void set(int x, int y, const uint8_t c[3]) {
+    if (x < 0 || y < 0 || x >= width || y >= height) return;
+    std::copy(c, c + 3, &rgb[(static_cast<size_t>(y) * width + x) * 3]);
+  }
+  void fill(int x0, int y0, int x1, int y1, const uint8_t c[3]) {
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) set(x, y, c);
+    }
+  }
+};
+
+constexpr int kGlyphAdvance = 6;  // 5 columns and a blank one
+
+int text_width(const std::string& text, int scale) { return static_cast<int>(text.size()) * kGlyphAdvance * scale - scale; }
+
+void draw_text(Canvas& canvas, int x, int y, const std::string& text, int scale, const uint8_t colour[3]) {
+  for (char ch : text) {
+    const uint8_t* g = glyph(ch);
+    for (int row = 0; row < 7; ++row) {
+      for (int col = 0; col < 5; ++col) {
+        if ((g[row] >> (4 - col)) & 1u) canvas.fill(x + col * scale, y + row * scale, x + (col + 1) * scale, y + (row + 1) * scale, colour);
+      }
+    }
+    x += kGlyphAdvance * scale;
+  }
+}
+
+// Colours of a map for values in [0, 1], through OpenImageIO's named colour maps, sRGB-encoded for the PNG
+// (OpenImageIO gives the maps' colours in linear light: viridis starts at 0.058, the linear value of 0.267).
+std::vector<float> colour_map_values(const std::vector<float>& values, ColorMap map) {
+  const char* name = map == ColorMap::magma ? "magma" : map == ColorMap::turbo ? "turbo" : "viridis";
+  OIIO::ImageSpec spec(static_cast<int>(values.size()), 1, 1, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageBuf src(spec);
+  src.set_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, values.data());
+  OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(src, 0, name);
+  if (mapped.has_error() || mapped.nchannels() != 3) throw Error("", "colour map", "cannot map colours: " + mapped.geterror());
+  std::vector<float> rgb(values.size() * 3);
+  mapped.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, rgb.data());
+  for (float& v : rgb) v = srgb_encode(std::clamp(v, 0.0f, 1.0f));
+  return rgb;
+}
+
+uint8_t to_byte(float v) { return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+
+// Tick spacing for [0, max]: the smallest of 1, 2, 5 × 10^k hours that gives at most six intervals.
+double tick_step(double max) {
+  if (!(max > 0.0)) return 1.0;
+  double step = std::pow(10.0, std::floor(std::log10(max / 6.0)));
+  for (;;) {
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (max / (m * step) <= 6.0) return m * step;
+    }
+    step *= 10.0;
+  }
+}
+
+}  // namespace
+
+void write_sun_hours_png(const std::string& path, const SunHoursCounts& c, ColorMap map) {
+  const size_t n = c.pixel_count();
+  if (c.width < 1 || c.height < 1 || c.sunlit.size() != n || c.covered.size() != n) {
+    throw Error(path, "", "the sun-hours tallies do not match their image size", ErrorKind::output);
+  }
+  const double daylight = daylight_hours(c);
+  constexpr int kScale = 2, kMargin = 12, kLegendHeight = 84;
+  Canvas canvas;
+  canvas.width = std::max(c.width, 400);
+  canvas.height = c.height + kLegendHeight;
+  canvas.rgb.assign(static_cast<size_t>(canvas.width) * canvas.height * 3, 255);
+
+  // The map: the share of its daylight that the seen surface spends in sun, blended with grey by coverage.
+  std::vector<float> share(n, 0.0f);
+  for (size_t p = 0; p < n; ++p) {
+    const uint64_t daylight_samples = uint64_t(c.covered[p]) * c.shadow_samples * c.sun_up_frames;
+    share[p] = daylight_samples ? static_cast<float>(double(c.sunlit[p]) / double(daylight_samples)) : 0.0f;
+  }
+  const std::vector<float> colours = colour_map_values(share, map);
+  constexpr float kGrey = 0.5f;
+  for (size_t p = 0; p < n; ++p) {
+    const float coverage = static_cast<float>(c.covered[p]) / static_cast<float>(c.spp);
+    uint8_t rgb[3];
+    for (int k = 0; k < 3; ++k) rgb[k] = to_byte(coverage * colours[p * 3 + k] + (1.0f - coverage) * kGrey);
+    canvas.set(static_cast<int>(p % c.width), static_cast<int>(p / c.width), rgb);
+  }
+
+  // The legend: a title, the colour bar from 0 h to the daylight hours, ticks and their labels.
+  const uint8_t black[3] = {0, 0, 0};
+  const int top = c.height;
+  std::string title = fmt::format("hours in direct sun{}, of {:g} h of daylight",
+                                  c.days > 1 ? fmt::format(" over {} days", c.days) : std::string(), daylight);
+  if (daylight <= 0.0) title = "no daylight in this study";
+  draw_text(canvas, kMargin, top + 8, title, kScale, black);
+  const int bar_x0 = kMargin + 4 * kScale, bar_x1 = canvas.width - kMargin - 4 * kScale;
+  const int bar_y0 = top + 30, bar_y1 = top + 48;
+  std::vector<float> ramp(static_cast<size_t>(bar_x1 - bar_x0));
+  for (size_t i = 0; i < ramp.size(); ++i) ramp[i] = static_cast<float>(i) / static_cast<float>(ramp.size() - 1);
+  const std::vector<float> ramp_colours = colour_map_values(ramp, map);
+  for (int x = bar_x0; x < bar_x1; ++x) {
+    const size_t i = static_cast<size_t>(x - bar_x0);
+    const uint8_t rgb[3] = {to_byte(ramp_colours[i * 3]), to_byte(ramp_colours[i * 3 + 1]), to_byte(ramp_colours[i * 3 + 2])};
+    canvas.fill(x, bar_y0, x + 1, bar_y1, rgb);
+  }
+  // Ticks at whole multiples of the step; the last one says "h"; the maximum is marked too when it is not
+  // a tick and its label fits.
+  const double max_hours = daylight > 0.0 ? daylight : 1.0;
+  const double step = tick_step(max_hours);
+  const int ticks = static_cast<int>(std::floor(max_hours / step * (1.0 + 1e-9)));  // 1e-9: a tick at the maximum
+  const int label_y = bar_y1 + 9;
+  const auto tick_x = [&](double hours) {
+    return bar_x0 + static_cast<int>(std::lround(hours / max_hours * (bar_x1 - bar_x0 - 1)));
+  };
+  int last_label_end = 0;
+  const auto tick = [&](double hours, bool unit, bool major) {
+    const int x = tick_x(hours);
+    canvas.fill(x - kScale / 2, bar_y1, x - kScale / 2 + kScale, bar_y1 + (major ? 6 : 4), black);
+    const std::string label = fmt::format("{:g}", hours) + (unit ? " h" : "");
+    const int number_width = text_width(fmt::format("{:g}", hours), kScale);
+    const int left = std::clamp(x - number_width / 2, 0, canvas.width - text_width(label, kScale));
+    if (left < last_label_end + 3 * kScale) return false;
+    draw_text(canvas, left, label_y, label, kScale, black);
+    last_label_end = left + text_width(label, kScale);
+    return true;
+  };
+  const bool max_is_tick = std::abs(ticks * step - max_hours) <= 1e-9 * max_hours;
+  for (int i = 0; i <= ticks; ++i) tick(i * step, i == ticks && max_is_tick, true);
+  if (!max_is_tick) tick(max_hours, true, false);
+
+  write_atomically(path, [&](const std::string& temp) {
+    OIIO::ImageSpec spec(canvas.width, canvas.height, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+    spec.attribute("Software", "phongrt");
+    spec.attribute("phongrt:study_hash", hex64(c.study_hash));
+    spec.attribute("phongrt:daylight_hours", fmt::format("{}", daylight));
+    auto out = OIIO::ImageOutput::create(temp);
+    if (!out) throw Error(path, "", "cannot create an image writer: " + OIIO::geterror(), ErrorKind::output);
+    if (!out->open(temp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, canvas.rgb.data()) || !out->close()) {
+      throw Error(path, "", "cannot write: " + out->geterror(), ErrorKind::output);
+    }
+  });
+}
+
+std::string study_frame_path(const std::string& pattern, const StudyFrame& frame) {
+  const CivilTime& t = frame.local;
+  const std::string timestamp =
+      fmt::format("{:04d}-{:02d}-{:02d}T{:02d}{:02d}", t.year, t.month, t.day, t.hour, t.minute);
+  std::string out;
+  bool named = false;
+  for (size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern.compare(i, 11, "{timestamp}") == 0) {
+      out += timestamp;
+      i += 10;
+      named = true;
+    } else if (pattern[i] == '%') {
+      if (i + 1 < pattern.size() && pattern[i + 1] == '%') {
+        out += '%';
+        ++i;
+        continue;
+      }
+      // %d or %0Nd, N ≤ 9.
+      size_t j = i + 1;
+      int width = 0;
+      if (j < pattern.size() && pattern[j] == '0') {
+        ++j;
+        if (j < pattern.size() && pattern[j] >= '1' && pattern[j] <= '9') width = pattern[j++] - '0';
+      }
+      if (j >= pattern.size() || pattern[j] != 'd') {
+        throw Error("", "frame names", "unsupported '%' in '" + pattern + "' (use %d, %05d or {timestamp})");
+      }
+      out += fmt::format("{:0{}d}", frame.index, width);
+      i = j;
+      named = true;
+    } else {
+      out += pattern[i];
+    }
+  }
+  if (!named) throw Error("", "frame names", "the pattern '" + pattern + "' needs {timestamp} or a %d frame number");
+  return out;
+}
+
+void check_study_frame_paths(const std::string& pattern, const std::vector<StudyFrame>& frames) {
+  std::set<std::string> paths;
+  for (const StudyFrame& f : frames) {
+    if (!paths.insert(study_frame_path(pattern, f)).second) {
+      throw Error("", "frame names", "the pattern '" + pattern + "' names two frames " + study_frame_path(pattern, f));
+    }
+  }
+}
+
+std::string study_frame_time(const StudyFrame& frame) {
+  const CivilTime t = civil_from_utc(frame.utc, frame.utc_offset_seconds);
+  const int offset_minutes = frame.utc_offset_seconds / 60;
+  const int a = std::abs(offset_minutes);
+  return fmt::format("{:04d}-{:02d}-{:02d}T{:02d}:{:02d}:{:02d}{}{:02d}:{:02d}", t.year, t.month, t.day, t.hour,
+                     t.minute, static_cast<int>(std::floor(t.second + 1e-6)), offset_minutes < 0 ? '-' : '+', a / 60,
+                     a % 60);
+}
+
+std::string sun_csv(const std::vector<StudyFrame>& frames) {
+  std::string out = "frame,time,azimuth_deg,elevation_deg\n";
+  for (const StudyFrame& f : frames) {
+    out += fmt::format("{},{},{:.6f},{:.6f}\n", f.index, study_frame_time(f), f.sun.azimuth_deg, f.sun.elevation_deg);
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> study_frame_metadata(const StudyFrame& frame, const RenderRecord& record) {
+  std::vector<std::pair<std::string, std::string>> metadata = render_metadata(record);
+  const CivilTime u = civil_from_utc(frame.utc);
+  metadata.emplace_back("study_frame", std::to_string(frame.index));
+  metadata.emplace_back("time", study_frame_time(frame));
+  metadata.emplace_back("time_utc", fmt::format("{:04d}-{:02d}-{:02d}T{:02d}:{:02d}:{:02d}Z", u.year, u.month, u.day,
+                                                u.hour, u.minute, static_cast<int>(std::floor(u.second + 1e-6))));
+  metadata.emplace_back("sun_azimuth_deg", fmt::format("{:.6f}", frame.sun.azimuth_deg));
+  metadata.emplace_back("sun_elevation_deg", fmt::format("{:.6f}", frame.sun.elevation_deg));
+  metadata.emplace_back("sun_up", frame.sun_up ? "true" : "false");
+  return metadata;
+}
+
+}  // namespace phongrt
