@@ -15,3 +15,10 @@ if(PHONGRT_BUILD_TESTS)
   add_test(NAME bench_smoke COMMAND phongrt_bench --smoke)
   add_test(NAME microbench_smoke COMMAND phongrt_microbench --benchmark_min_time=0.001)
 endif()
+
+# A sun study of N steps against N single renders (docs/shadow-studies.md).
+add_executable(study_bench study_bench.cpp)
+target_link_libraries(study_bench PRIVATE phongrt_bench_scenes phongrt_warnings CLI11::CLI11 fmt::fmt TBB::tbb)
+if(PHONGRT_BUILD_TESTS)
+  add_test(NAME study_bench_smoke COMMAND study_bench --smoke)
+endif()

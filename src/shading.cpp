@@ -70,6 +70,29 @@ void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Li
   c.facing = glm::dot(mode_normal(sp, mode), c.at_hit.to_light) > 0.0f;
 }
 
+int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }
+
+Vec2 shadow_sample_point(const Light& light, int count, uint32_t x, uint32_t y, uint32_t s, int j,
+                         uint32_t light_index, uint32_t seed) {
+  if (!is_area_light(light)) return Vec2(0.5f);
+  return sobol_owen_2d(s * static_cast<uint32_t>(count) + static_cast<uint32_t>(j),
+                       pattern_seed(x, y, SampleDimension::shadow, light_index, seed));
+}
+
+Ray shadow_ray(const SurfacePoint& sp, const LightSample& ls) {
+  Ray ray;
+  ray.origin = shadow_ray_origin(sp, ls.to_light);
+  if (ls.distance < kInfinity) {
+    // Unnormalised: t = 1 at the light's sample point.
+    ray.direction = sp.position + ls.to_light * ls.distance - ray.origin;
+    ray.tfar = 1.0f - kShadowRayShortening;
+  } else {
+    ray.direction = ls.to_light;
+    ray.tfar = kInfinity;
+  }
+  return ray;
+}
+
 template <int W>
 void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
                   uint64_t& shadow_rays) {
@@ -132,8 +155,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
     const Light& light = scene.lights[l];
     LightResult result[W];
     if (light.enabled) {
-      const bool area = is_area_light(light);
-      const int samples = area ? std::max(1, light.shadow_samples) : 1;
+      const int samples = shadow_ray_count(light);
       const bool trace = options.shadows && light.cast_shadows;
       for (int j = 0; j < samples; ++j) {
         RayPacket<W> rays;
@@ -142,27 +164,12 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         for (int lane = 0; lane < W; ++lane) {
           if (!batch.active.lanes[lane]) continue;
           const SurfacePoint& sp = batch.surface[lane];
-          // Shadow samples continue one Owen-scrambled Sobol sequence across the pixel's samples.
-          const Vec2 u = area ? sobol_owen_2d(batch.sample_index[lane] * samples + j,
-                                              pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane],
-                                                           SampleDimension::shadow, static_cast<uint32_t>(l),
-                                                           context.seed))
-                              : Vec2(0.5f);
+          const Vec2 u = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
+                                             batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
           illuminate(sp, params[lane], light, u, context.viewer, options.mode, c[lane]);
           const bool contributes = !is_zero(c[lane].diffuse) || !is_zero(c[lane].specular);
           if (!trace || !c[lane].facing || !(contributes || context.trace_every_light)) continue;
-          // The ray ends just short of the sampled light point (unnormalised: t = 1 at the light).
-          const LightSample& ls = c[lane].at_hit;
-          Ray ray;
-          ray.origin = shadow_ray_origin(sp, ls.to_light);
-          if (ls.distance < kInfinity) {
-            ray.direction = sp.position + ls.to_light * ls.distance - ray.origin;
-            ray.tfar = 1.0f - kShadowRayShortening;
-          } else {
-            ray.direction = ls.to_light;
-            ray.tfar = kInfinity;
-          }
-          rays.set_ray(lane, ray);
+          rays.set_ray(lane, shadow_ray(sp, c[lane].at_hit));
           traced.lanes[lane] = -1;
           ++shadow_rays;
         }

@@ -5,6 +5,7 @@
 
 #include "phongrt/error.h"
 #include "phongrt/scene_load.h"
+#include "phongrt/shading.h"
 #include "phongrt/version.h"
 
 #include <ImfChannelList.h>
@@ -18,6 +19,9 @@
 #include <OpenImageIO/imageio.h>
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <charconv>
@@ -77,6 +81,12 @@ struct Fnv1a {
 std::string hex64(uint64_t v) { return fmt::format("{:016x}", v); }
 
 }  // namespace
+
+AovSet study_frame_aovs(bool occluders) {
+  AovSet aovs = AovSet::all();
+  if (!occluders) aovs.bits &= ~(1u << static_cast<uint32_t>(Aov::light_occluder));
+  return aovs;
+}
 
 void validate_study_options(const StudyOptions& o) {
   const SiteLocation& site = o.site;
@@ -304,6 +314,63 @@ StudyFingerprint study_fingerprint(const Scene& scene, const std::string& scene_
   return fingerprint;
 }
 
+namespace {
+
+// One frame's sunlit shadow samples per pixel, added to `sunlit`, for cached hits with surface records: the
+// sun's sample points, facing test and shadow rays exactly as shade_packet has them (shadow_sample_point,
+// sample_light, mode_normal, shadow_ray), and nothing else: no material, no reflection model, no film.
+template <int W>
+void add_sunlit_samples(const Scene& scene, const Accel& accel, const PrimaryHits& hits, const RenderOptions& render,
+                        std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
+  const Light& sun = scene.lights[0];
+  const int rays = shadow_ray_count(sun);
+  const int spp = hits.spp;
+  const ShadingMode mode = render.shading.mode;
+  std::atomic<uint64_t> traced_total{0};
+  const auto rows = [&](const tbb::blocked_range<int>& range) {
+    RayPacket<W> packet;
+    LaneMask<W> active;
+    size_t pixel_of[W];
+    int lanes = 0;
+    uint64_t traced = 0;
+    const auto flush = [&] {
+      accel.occluded(packet, active);
+      for (int lane = 0; lane < lanes; ++lane) sunlit[pixel_of[lane]] += packet.occluded(lane) ? 0u : 1u;
+      traced += static_cast<uint64_t>(lanes);
+      active = {};
+      lanes = 0;
+    };
+    for (int y = range.begin(); y != range.end(); ++y) {
+      for (int x = 0; x < hits.width; ++x) {
+        const size_t pixel = static_cast<size_t>(y) * hits.width + x;
+        for (int s = 0; s < spp; ++s) {
+          const size_t i = pixel * spp + s;
+          if (hits.hits[i].instance == kNoId) continue;
+          const SurfacePoint& sp = hits.surfaces[i];
+          for (int j = 0; j < rays; ++j) {
+            const Vec2 u = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
+                                               static_cast<uint32_t>(s), j, 0, render.seed);
+            const LightSample ls = sample_light(sun, sp.position, u);
+            if (!(glm::dot(mode_normal(sp, mode), ls.to_light) > 0.0f)) continue;  // facing away: in its own shadow
+            packet.set_ray(lanes, shadow_ray(sp, ls));
+            active.lanes[lanes] = -1;
+            pixel_of[lanes] = pixel;
+            if (++lanes == W) flush();
+          }
+        }
+      }
+    }
+    if (lanes) flush();
+    traced_total += traced;
+  };
+  // Rows are whole tasks, so each pixel's tally is written by one thread.
+  tbb::task_arena arena(render.threads > 0 ? render.threads : tbb::task_arena::automatic);
+  arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, hits.height, 4), rows); });
+  shadow_rays += traced_total.load();
+}
+
+}  // namespace
+
 SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera, const std::vector<StudyFrame>& frames,
                          const StudyOptions& options, const StudyFrameSink& sink, StudyStats* stats) {
   validate_study_options(options);
@@ -377,7 +444,10 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     counts.covered[p] = covered;
   }
 
-  // Per frame: the sun, the sky, the cached hits shaded into one reused film, the sunlit samples tallied.
+  // Per frame: the sun, the sky, the cached hits shaded into one reused film, the sunlit samples tallied;
+  // without a sink (no images), only the sun's shadow rays are traced.
+  const bool shade = static_cast<bool>(sink) || !st.kept_surfaces;
+  st.shaded_frames = shade;
   const Color own_ambient = options.keep_lights ? scene.ambient : Color(0.0f);
   const uint32_t samples_per_pixel = counts.samples_per_pixel();
   Film film;
@@ -389,6 +459,22 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     const StudyFrame& frame = frames[mine[k]];
     scene.lights[0] = study_sun_light(frame, options);
     render.shading.ambient_light = own_ambient + (frame.sun_up ? options.sky_ambient : Color(0.0f));
+    if (!shade) {
+      // No images wanted: only the sun's shadow rays.
+      const auto frame_start = Clock::now();
+      ++counts.frames;
+      if (frame.sun_up) {
+        ++counts.sun_up_frames;
+        if (Accel::native_packet_width() == 16 && render.packet_width != 8) {
+          add_sunlit_samples<16>(scene, accel, hits, render, counts.sunlit, st.shadow_rays);
+        } else {
+          add_sunlit_samples<8>(scene, accel, hits, render, counts.sunlit, st.shadow_rays);
+        }
+      }
+      st.frames_seconds += seconds_since(frame_start);
+      report(StudyProgress::Phase::rendering_frames, k + 1, 0.0, k + 1 == total);
+      continue;
+    }
     render.progress = [&, k](const RenderProgress& p) {
       report(StudyProgress::Phase::rendering_frames, k, double(p.tiles_done) / std::max<size_t>(1, p.tiles_total), false);
     };

@@ -4,6 +4,7 @@
 // edge cases (DST gaps, polar night, night frames), file names, the plan view, and the map files.
 #include "phongrt/study.h"
 
+#include "phongrt/default_scene.h"
 #include "phongrt/error.h"
 #include "phongrt/shapes.h"
 #include "test_util.h"
@@ -181,6 +182,7 @@ TEST(Study, NorthNinetyDegreesTurnsTheShadowClockwise) {
   EXPECT_LT(glm::length(b - expected_tip(sun.azimuth_deg, sun.elevation_deg, 90.0)), 2.0 * kPixelSize);
 }
 
+
 // Open ground only: no shadow anywhere.
 Scene open_ground() {
   Scene scene;
@@ -299,6 +301,42 @@ TEST(Study, SoftSunCountsMatchTheVisibilityLayer) {
     for (const FrameLayers& f : r.layers) partial += f.visibility[p] > 0.0f && f.visibility[p] < 1.0f;
   }
   EXPECT_GT(partial, 0u);  // the penumbra is there: the test sees fractional visibilities
+}
+
+TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
+  // Without a sink the study traces only the sun's shadow rays; its tallies must be the shaded frames'
+  // visibility layers' to the sample, in every shading mode (flat tests the face normal), hard or soft sun.
+  for (ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
+    for (double diameter : {0.0, 0.53}) {
+      StudyOptions o = zurich_study({2024, 12, 21}, 9 * 60, 15 * 60, 120);
+      o.render.width = 40;
+      o.render.height = 30;
+      o.render.spp = 3;
+      o.render.shading.mode = mode;
+      o.sun_angular_diameter_deg = diameter;
+      o.sun_shadow_samples = 6;
+      Scene scene = make_default_scene();
+      add_study_sun(scene, o);
+      const Accel accel(scene);
+      const std::vector<StudyFrame> frames = study_frames(o);
+      StudyStats shaded_stats, traced_stats;
+      const SunHoursCounts shaded = run_study(scene, accel, scene.cameras[0], frames, o, [](const StudyFrame&, const Film&) {},
+                                              &shaded_stats);
+      const SunHoursCounts traced = run_study(scene, accel, scene.cameras[0], frames, o, {}, &traced_stats);
+      EXPECT_TRUE(shaded_stats.shaded_frames);
+      EXPECT_FALSE(traced_stats.shaded_frames);
+      EXPECT_EQ(shaded.sunlit, traced.sunlit) << static_cast<int>(mode) << " " << diameter;
+      EXPECT_EQ(shaded.covered, traced.covered);
+      EXPECT_EQ(shaded.sun_up_frames, traced.sun_up_frames);
+      uint64_t lit = 0, possible = 0;
+      for (size_t p = 0; p < traced.pixel_count(); ++p) {
+        lit += traced.sunlit[p];
+        possible += uint64_t(traced.covered[p]) * traced.shadow_samples * traced.sun_up_frames;
+      }
+      EXPECT_GT(lit, 0u);
+      EXPECT_LT(lit, possible);  // some shadow, some sun
+    }
+  }
 }
 
 TEST(Study, SlicesMergeIntoTheFullRunBitForBit) {

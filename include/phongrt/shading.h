@@ -57,6 +57,19 @@ inline Vec3 mode_normal(const SurfacePoint& sp, ShadingMode mode) {
   return mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;
 }
 
+/// Shadow rays per pixel sample for `light`: its shadow_samples for a light with an extent, else 1.
+int shadow_ray_count(const Light& light);
+
+/// The [0,1)² point that picks shadow ray j (of `count`) of pixel (x, y)'s sample s on light `light_index`
+/// (a point of an area light, a direction in the sun's disc): one Owen-scrambled Sobol sequence per pixel
+/// and light, continued across the pixel's samples; the centre (0.5, 0.5) for a light without extent.
+Vec2 shadow_sample_point(const Light& light, int count, uint32_t x, uint32_t y, uint32_t s, int j,
+                         uint32_t light_index, uint32_t seed);
+
+/// The shadow ray from the hit towards the light sample `ls` (seen from sp.position): it starts off the
+/// surface (shadow_ray_origin) and ends just short of the light's sample point; to infinity for distant lights.
+Ray shadow_ray(const SurfacePoint& sp, const LightSample& ls);
+
 /// One light's share of one lane's sample.
 struct LightResult {
   Color diffuse{0.0f};

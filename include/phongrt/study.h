@@ -92,6 +92,10 @@ struct StudyFrame {
   bool sun_up = false;         ///< sun.above_horizon: the sun lights the scene in this frame
 };
 
+/// The AOVs of a study's frame images: every layer but the occluder ids, unless asked for (naming the
+/// occluder takes closest-hit shadow rays instead of any-hit ones).
+AovSet study_frame_aovs(bool occluders = false);
+
 /// Throws Error when the options cannot make a study (site, dates, window, step, slice, samples, size).
 void validate_study_options(const StudyOptions& options);
 
@@ -170,11 +174,13 @@ struct StudyStats {
   uint64_t primary_rays = 0;
   uint64_t shadow_rays = 0;
   bool kept_surfaces = false;    ///< the hits' surface records were cached (memory allowed it)
+  bool shaded_frames = false;    ///< frames were shaded (a sink wants images); else only shadow rays traced
   bool cancelled = false;
 };
 
 /// Renders the frames of options.slice: traces the primary hits once, then per frame sets the sun
-/// (scene.lights[0], as add_study_sun left it) and shades the cached hits into one reused Film. Returns
+/// (scene.lights[0], as add_study_sun left it) and shades the cached hits into one reused Film for the
+/// sink. Without a sink only the sun's shadow rays are traced (the same rays, the same tallies). Returns
 /// the slice's tallies (study_hash and description left empty: see study_fingerprint).
 SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera, const std::vector<StudyFrame>& frames,
                          const StudyOptions& options, const StudyFrameSink& sink = {}, StudyStats* stats = nullptr);

@@ -38,7 +38,7 @@ struct StudyArgs {
   float plan_half_height_m = 10.0f;
   std::string frames;
   std::string name = "frame_{timestamp}.exr";
-  bool png = false, no_frames = false, half = false, quiet = false;
+  bool png = false, no_frames = false, half = false, quiet = false, occluders = false;
   float exposure_ev = 0.0f;
   ColorMap colormap = ColorMap::viridis;
   CLI::Option *lat_flag = nullptr, *lon_flag = nullptr;
@@ -118,6 +118,7 @@ StudyOptions study_options(const StudyArgs& a) {
   o.sky_ambient = Color(a.sky);
   o.keep_lights = a.keep_lights;
   o.render = a.render;
+  o.render.aovs = study_frame_aovs(a.occluders);
   if (!a.frames.empty()) {
     const auto [i, n] = parse_slice(a.frames, "--frames");
     o.slice = {i, n};
@@ -287,6 +288,7 @@ void add_study_command(CLI::App& app, Runner& run) {
   cmd->add_option("--name", a.name, "Frame image names in the folder: {timestamp} and/or %05d; the extension picks "
                                     "the format (.exr holds every AOV)")
       ->capture_default_str();
+  cmd->add_flag("--occluders", a.occluders, "Frame EXRs also name each pixel's sun occluder (light.sun.occluder)");
   cmd->add_flag("--png", a.png, "Also write a PNG of each frame next to its image");
   cmd->add_flag("--no-frames", a.no_frames, "Write no frame images, only sun.csv and the sun-hours map");
   cmd->add_option("--exposure", a.exposure_ev, "Exposure in stops (display formats)")->capture_default_str();
