@@ -162,7 +162,9 @@ int run_study_command(StudyArgs& args) {
   recorded.aovs.add(Aov::light_visibility);
   const StudyFrameSink sink = [&](const StudyFrame& frame, const Film& film) {
     if (!write_frames) return;
-    const std::string path = (dir / study_frame_path(args.name, frame)).string();
+    const fs::path file = dir / study_frame_path(args.name, frame);
+    if (file.has_parent_path()) make_output_folder(file.parent_path().string());  // a pattern may name subfolders
+    const std::string path = file.string();
     OutputOptions o = output;
     o.metadata = study_frame_metadata(frame, {&scene, &camera, &recorded, args.scene, path});
     write_image(path, film, o);
