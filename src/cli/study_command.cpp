@@ -194,7 +194,7 @@ int run_study_command(StudyArgs& args) {
   if (!args.quiet) {
     const double per_frame = counts.frames ? stats.frames_seconds / counts.frames : 0.0;
     fmt::print("{} frames of {} (slice {}/{}), {} with the sun up, {}x{}, {} spp x {} sun rays; primary hits "
-               "{:.3f} s once, {:.3f} s per frame, writing {:.3f} s; {:.1f} daylight hours -> {}\n",
+               "{:.3f} s once, {:.3f} s per frame, writing {:.3f} s; {:g} daylight hours -> {}\n",
                counts.frames, frames.size(), options.slice.index, options.slice.count, counts.sun_up_frames,
                options.render.width, options.render.height, counts.spp, counts.shadow_samples, stats.trace_seconds,
                per_frame, stats.sink_seconds, daylight_hours(counts), map_path);
@@ -228,7 +228,7 @@ int run_merge_command(const MergeArgs& args) {
   write_sun_hours_exr(map_path, merged);
   write_sun_hours_png((dir / "sun_hours.png").string(), merged, args.colormap);
   if (!args.quiet) {
-    fmt::print("merged {} slices, {} frames, {} with the sun up, {:.1f} daylight hours -> {}\n", parts.size(),
+    fmt::print("merged {} slices, {} frames, {} with the sun up, {:g} daylight hours -> {}\n", parts.size(),
                merged.frames, merged.sun_up_frames, daylight_hours(merged), map_path);
   }
   return 0;
