@@ -133,6 +133,14 @@ std::vector<StudyFrame> study_frames(const StudyOptions& options) {
   validate_study_options(options);
   const StudySchedule& s = options.schedule;
   const double half_step_s = 30.0 * s.step_minutes;
+  // Refuse a schedule that could exceed the limit before computing any of it (sunrise to sunset: the whole
+  // day's grid at most).
+  const int64_t per_day = s.window == DayWindow::clock ? (s.to_minutes - s.from_minutes) / s.step_minutes + 1
+                                                       : (1440 + s.step_minutes - 1) / s.step_minutes;
+  if (int64_t(study_days(s)) * per_day > kMaxStudyFrames) {
+    fail(fmt::format("the study could have {} frames, more than the {} allowed", int64_t(study_days(s)) * per_day,
+                     kMaxStudyFrames));
+  }
   std::vector<StudyFrame> frames;
   for (int64_t day = day_number(s.first_date); day <= day_number(s.last_date); day += s.day_step) {
     const CivilDate date = date_of_day(day);
@@ -153,9 +161,6 @@ std::vector<StudyFrame> study_frames(const StudyOptions& options) {
       if (resolved.kind == LocalTimeKind::skipped) continue;  // the clocks never show it
       const double t = resolved.utc.unix_seconds;
       if (t + half_step_s <= rise || t - half_step_s >= set) continue;
-      if (frames.size() >= static_cast<size_t>(kMaxStudyFrames)) {
-        fail(fmt::format("the study has more than {} frames", kMaxStudyFrames));
-      }
       StudyFrame f;
       f.index = static_cast<int>(frames.size());
       f.local = local;

@@ -555,6 +555,10 @@ TEST(Study, BadOptionsAreRejected) {
     o.sun_shadow_samples = 65;
   });
   rejects([](StudyOptions& o) { o.render.width = 0; });
+  // 3 years of every minute is 1.6 million frames: refused before any is computed.
+  StudyOptions long_study = good;
+  long_study.schedule = {{2020, 1, 1}, {2022, 12, 31}, 1, DayWindow::clock, 0, 1439, 1};
+  EXPECT_THROW(study_frames(long_study), Error);
   // Without a diameter the sun traces one ray per sample, whatever sun_shadow_samples says.
   StudyOptions hard = good;
   hard.render.spp = 64;
