@@ -35,6 +35,7 @@ add_library(phongrt_lib STATIC
   src/accel.cpp
   src/camera.cpp
   src/checkpoint.cpp
+  src/colormap.cpp
   src/compare.cpp
   src/default_scene.cpp
   src/error.cpp
@@ -55,6 +56,7 @@ add_library(phongrt_lib STATIC
   src/shading.cpp
   src/shapes.cpp
   src/solar.cpp
+  src/study.cpp
   src/surface.cpp
   src/texture_io.cpp
   src/timezone.cpp
@@ -71,12 +73,15 @@ target_link_libraries(phongrt_lib
 
 # The command-line program: argument parsing only.
 add_executable(phongrt
+  src/cli/cli_util.cpp
   src/cli/compare_command.cpp
   src/cli/info_command.cpp
+  src/cli/interrupt.cpp
   src/cli/main.cpp
   src/cli/progress.cpp
   src/cli/render_command.cpp
   src/cli/scene_args.cpp
+  src/cli/study_command.cpp
 )
 target_link_libraries(phongrt PRIVATE phongrt_lib phongrt_warnings CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 

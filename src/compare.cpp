@@ -291,20 +291,6 @@ RegionMetrics measure_region(Planes& reference, Planes& test, int channels, int 
 std::string_view space_name(CompareSpace space) { return space == CompareSpace::linear ? "linear" : "encoded"; }
 std::string_view alpha_name(CompareAlpha alpha) { return alpha == CompareAlpha::mask ? "mask" : "ignore"; }
 
-std::string_view color_map_name(ColorMap map) {
-  switch (map) {
-    case ColorMap::magma:
-      return "magma";
-    case ColorMap::inferno:
-      return "inferno";
-    case ColorMap::turbo:
-      return "turbo";
-    case ColorMap::viridis:
-    default:
-      return "viridis";
-  }
-}
-
 }  // namespace
 
 CompareReport compare_images(const Image& reference, const Image& test, const CompareOptions& options,
@@ -589,53 +575,35 @@ HeatmapInfo write_heatmap(const std::string& path, const CompareReport& report, 
   // Everything is drawn in display-encoded values: colour-map output (linear) is sRGB-encoded first.
   const float background = 0.15f, excluded = 0.5f;
   std::vector<float> canvas(static_cast<size_t>(canvas_width) * canvas_height * 3, background);
-  const auto put = [&](int x, int y, const float* rgb, bool encode) {
-    float* px = &canvas[(static_cast<size_t>(y) * canvas_width + x) * 3];
-    for (int c = 0; c < 3; ++c) px[c] = encode ? srgb_encode(std::clamp(rgb[c], 0.0f, 1.0f)) : rgb[c];
+  const auto put = [&](int x, int y, const float* rgb) {
+    std::copy(rgb, rgb + 3, &canvas[(static_cast<size_t>(y) * canvas_width + x) * 3]);
   };
 
   // The error image through the colour map, values scaled so that scale_max is the map's top.
-  OIIO::ImageBuf errors(OIIO::ImageSpec(width, height, 1, OIIO::TypeDesc::FLOAT));
   std::vector<float> normalised(report.pixel_error.size());
-  for (size_t p = 0; p < normalised.size(); ++p) {
-    normalised[p] = std::clamp(static_cast<float>(report.pixel_error[p] / info.scale_max), 0.0f, 1.0f);
-  }
-  errors.set_pixels(errors.roi(), OIIO::TypeDesc::FLOAT, normalised.data());
-  const OIIO::ImageBuf mapped = OIIO::ImageBufAlgo::color_map(errors, 0, map_name);
-  if (mapped.has_error() || mapped.nchannels() != 3) {
-    throw Error(path, "", "cannot apply the colour map: " + mapped.geterror(), ErrorKind::output);
-  }
-  std::vector<float> rgb(static_cast<size_t>(width) * height * 3);
-  mapped.get_pixels(mapped.roi(), OIIO::TypeDesc::FLOAT, rgb.data());
+  for (size_t p = 0; p < normalised.size(); ++p) normalised[p] = static_cast<float>(report.pixel_error[p] / info.scale_max);
+  const std::vector<float> rgb = color_map_srgb(normalised, options.color_map);
   const float grey[3] = {excluded, excluded, excluded};
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       const size_t p = static_cast<size_t>(y) * width + x;
-      if (report.pixel_error[p] < 0.0f) {
-        put(x, y, grey, false);
-      } else {
-        put(x, y, &rgb[p * 3], true);
-      }
+      put(x, y, report.pixel_error[p] < 0.0f ? grey : &rgb[p * 3]);
     }
   }
 
   // The colour bar: the same map over [0, 1] from left to right, with five ticks.
-  OIIO::ImageBuf ramp(OIIO::ImageSpec(bar_width, 1, 1, OIIO::TypeDesc::FLOAT));
-  std::vector<float> ramp_values(bar_width);
-  for (int i = 0; i < bar_width; ++i) ramp_values[i] = bar_width > 1 ? i / float(bar_width - 1) : 0.0f;
-  ramp.set_pixels(ramp.roi(), OIIO::TypeDesc::FLOAT, ramp_values.data());
-  const OIIO::ImageBuf ramp_rgb = OIIO::ImageBufAlgo::color_map(ramp, 0, map_name);
-  std::vector<float> bar(static_cast<size_t>(bar_width) * 3);
-  ramp_rgb.get_pixels(ramp_rgb.roi(), OIIO::TypeDesc::FLOAT, bar.data());
+  std::vector<float> ramp(bar_width);
+  for (int i = 0; i < bar_width; ++i) ramp[i] = bar_width > 1 ? i / float(bar_width - 1) : 0.0f;
+  const std::vector<float> bar = color_map_srgb(ramp, options.color_map);
   for (int y = bar_top; y < bar_top + bar_height; ++y) {
-    for (int i = 0; i < bar_width; ++i) put(bar_left + i, y, &bar[static_cast<size_t>(i) * 3], true);
+    for (int i = 0; i < bar_width; ++i) put(bar_left + i, y, &bar[static_cast<size_t>(i) * 3]);
   }
   const float white[3] = {1.0f, 1.0f, 1.0f};
   constexpr int kTicks = 5;
   std::array<int, kTicks> tick_x{};
   for (int t = 0; t < kTicks; ++t) {
     tick_x[t] = bar_left + static_cast<int>(std::lround(t * (bar_width - 1) / double(kTicks - 1)));
-    for (int y = bar_top + bar_height; y < bar_top + bar_height + tick_length; ++y) put(tick_x[t], y, white, false);
+    for (int y = bar_top + bar_height; y < bar_top + bar_height + tick_length; ++y) put(tick_x[t], y, white);
   }
 
   // Tick labels and a caption, when the font can be found.

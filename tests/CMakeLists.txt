@@ -21,6 +21,7 @@ add_executable(phongrt_tests
   test_scene_obj.cpp
   test_shapes.cpp
   test_solar.cpp
+  test_study.cpp
   test_surface.cpp
   test_timezone.cpp
 )

@@ -3,6 +3,7 @@
 // shadowed regions of a mask, threshold checks for CI gates, the JSON report and the error heatmap.
 #pragma once
 
+#include "phongrt/colormap.h"
 #include "phongrt/image_io.h"
 
 #include <cstdint>
@@ -18,9 +19,6 @@ enum class CompareSpace { linear, encoded };
 
 /// What the alpha channel "A" does: nothing, or select the pixels covered in either image (alpha > 0).
 enum class CompareAlpha { ignore, mask };
-
-/// Perceptually ordered colour maps of OpenImageIO's ImageBufAlgo::color_map.
-enum class ColorMap { viridis, magma, inferno, turbo };
 
 /// The channels compared: `layer` + "." + each name, or the names alone when `layer` is empty. A layer
 /// that is itself one channel ("light.key.visibility") is compared alone.

@@ -13,5 +13,6 @@ using Runner = std::function<int()>;
 void add_render_command(CLI::App& app, Runner& run);
 void add_compare_command(CLI::App& app, Runner& run);
 void add_info_command(CLI::App& app, Runner& run);
+void add_study_command(CLI::App& app, Runner& run);
 
 }  // namespace phongrt::cli

@@ -226,13 +226,7 @@ void add_compare_command(CLI::App& app, Runner& run) {
   cmd->add_option("--mask", args->mask_argument,
                   "Mask image, or IMAGE:CHANNEL (render.exr:light.key.visibility): lit >= 0.5, shadowed below");
   cmd->add_option("--heatmap", args->heatmap_path, "Write the per-pixel error, colour-mapped, with a legend");
-  cmd->add_option("--colormap", args->heatmap.color_map, "Heatmap colour map")
-      ->type_name("NAME")
-      ->transform(choices(std::map<std::string, ColorMap>{{"viridis", ColorMap::viridis},
-                                                          {"magma", ColorMap::magma},
-                                                          {"inferno", ColorMap::inferno},
-                                                          {"turbo", ColorMap::turbo}}))
-      ->default_str("viridis");
+  add_color_map_flag(cmd, args->heatmap.color_map, "the heatmap");
   cmd->add_option("--heatmap-max", args->heatmap.scale_max, "Error at the top of the colour bar (0 = the max error)")
       ->check(CLI::Range(0.0, 1e30))
       ->capture_default_str();

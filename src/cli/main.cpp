@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   cli::add_render_command(app, run);
   cli::add_compare_command(app, run);
   cli::add_info_command(app, run);
+  cli::add_study_command(app, run);
 
   try {
     app.parse(argc, argv);

@@ -1,7 +1,9 @@
 // cli/render_command.cpp — `phongrt render` and `phongrt raster`: flags → RenderOptions/AccelOptions, load,
 // the scene file's settings where no flag was given, extra lights, profile, camera, headlight; then trace
 // (with checkpoints and clean interruption) or rasterize; write the image, its sidecar and per-light images.
+#include "cli_util.h"
 #include "commands.h"
+#include "interrupt.h"
 #include "progress.h"
 #include "scene_args.h"
 
@@ -21,44 +23,12 @@
 #include <cctype>
 #include <charconv>
 #include <chrono>
-#include <csignal>
 #include <filesystem>
 #include <map>
 #include <memory>
 
 namespace phongrt::cli {
 namespace {
-
-// Signals stop a render between tiles. A signal handler can only reach globals: these two are the
-// program's only ones, and they live here, in the CLI.
-std::atomic<bool> g_interrupted{false};
-std::atomic<int> g_signal{0};
-
-extern "C" void on_signal(int signal) {
-  g_signal.store(signal);
-  g_interrupted.store(true);
-}
-
-// Installs the SIGINT/SIGTERM handlers for its lifetime.
-class SignalGuard {
- public:
-  SignalGuard() {
-    struct sigaction action {};
-    action.sa_handler = on_signal;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~SignalGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
- private:
-  struct sigaction old_int_ {}, old_term_ {};
-};
 
 struct RenderArgs {
   SceneArgs scene;
@@ -141,17 +111,6 @@ Light parse_light(const std::string& spec, size_t index) {
   return light;
 }
 
-// 8G, 512M, 100K or plain bytes.
-uint64_t parse_size(const std::string& text) {
-  if (text.empty()) throw Error("", "--max-memory", "empty size");
-  const char suffix = static_cast<char>(std::toupper(static_cast<unsigned char>(text.back())));
-  const uint64_t scale = suffix == 'G' ? (1ull << 30) : suffix == 'M' ? (1ull << 20) : suffix == 'K' ? (1ull << 10) : 1;
-  const std::string number = scale == 1 ? text : text.substr(0, text.size() - 1);
-  const float value = parse_number(number, "--max-memory");
-  if (!(value > 0.0f) || value * static_cast<double>(scale) > 9e18) throw Error("", "--max-memory", "'" + text + "' is not a size");
-  return static_cast<uint64_t>(value * static_cast<double>(scale));
-}
-
 // --aov names: "all", groups ("light" = its four layers), or single AOV names as aov_name() spells them.
 AovSet parse_aovs(const std::vector<std::string>& names) {
   AovSet set;
@@ -195,30 +154,6 @@ void print_aov_list() {
 // Whether a flag was given (flags a subcommand does not have never are).
 bool given(const CLI::Option* flag) { return flag && flag->count() > 0; }
 
-// The camera --camera names (a name first, else an index), the scene's first, or one that frames the scene.
-Camera choose_camera(const RenderArgs& args, const Scene& scene, float aspect, bool& framed) {
-  framed = false;
-  if (given(args.camera_flag)) {
-    const std::string& wanted = args.camera;
-    if (const std::optional<size_t> index = find_camera(scene, wanted)) return scene.cameras[*index];
-    const bool digits =
-        !wanted.empty() && std::all_of(wanted.begin(), wanted.end(), [](unsigned char c) { return std::isdigit(c); });
-    if (digits && wanted.size() < 10 && std::stoul(wanted) < scene.cameras.size()) {
-      return scene.cameras[std::stoul(wanted)];
-    }
-    std::string names;
-    for (size_t i = 0; i < scene.cameras.size(); ++i) {
-      names += fmt::format("{}{} '{}'", i ? ", " : "", i, scene.cameras[i].name);
-    }
-    throw Error("", "--camera " + wanted,
-                fmt::format("no such camera in {} ({})", args.scene.scene,
-                            names.empty() ? "it has none" : "its cameras: " + names));
-  }
-  if (!scene.cameras.empty()) return scene.cameras.front();
-  framed = true;
-  return auto_frame_camera(scene, aspect);
-}
-
 // Bytes of the film and the per-thread tile scratch for these options.
 uint64_t film_bytes(const RenderOptions& o, size_t lights) {
   const AovSet& a = o.aovs;
@@ -251,7 +186,7 @@ Prepared prepare(RenderArgs& args, bool raster) {
   if (args.split_lights) options.aovs.add(Aov::light_diffuse).add(Aov::light_specular).add(Aov::light_visibility);
   p.accel = args.accel;
   p.accel.robust = !args.no_robust;
-  const uint64_t max_memory = args.max_memory.empty() ? default_memory_limit() : parse_size(args.max_memory);
+  const uint64_t max_memory = args.max_memory.empty() ? default_memory_limit() : parse_byte_size(args.max_memory, "--max-memory");
   args.scene.load.max_memory_bytes = max_memory;
   // Flags are checked before loading (a flag stays wrong whatever the file says), and again with its settings.
   validate_render_options(options);
@@ -282,7 +217,7 @@ Prepared prepare(RenderArgs& args, bool raster) {
 
   if (!args.quiet) print_warnings(scene);
   bool framed = false;
-  p.camera = choose_camera(args, scene, static_cast<float>(options.width) / static_cast<float>(options.height), framed);
+  p.camera = choose_camera(scene, args.scene.scene, given(args.camera_flag) ? &args.camera : nullptr, static_cast<float>(options.width) / static_cast<float>(options.height), framed);
   if (!args.quiet) {
     if (framed) {
       fmt::print(stderr, "phongrt: note: {}: no camera; using one that frames the whole scene\n", args.scene.scene);
@@ -365,9 +300,8 @@ int run_render(RenderArgs& args) {
   }
   const Accel accel(scene, p.accel);
 
-  SignalGuard signals;
-  g_interrupted = false;
-  options.cancel = &g_interrupted;
+  InterruptGuard interrupt;
+  options.cancel = interrupt.flag();
   options.tile_state = &tile_state;
   ProgressBar bar("rendering", !args.quiet);
   auto last_checkpoint = std::chrono::steady_clock::now();
@@ -383,7 +317,7 @@ int run_render(RenderArgs& args) {
       write_checkpoint(checkpoint_path, snapshot_checkpoint(film, tile_state, options.tile_size, input_hash));
     } catch (const Error& e) {
       checkpoint_error = e.what();
-      g_interrupted = true;  // a render that cannot save its progress stops rather than risk more hours
+      interrupt.request_stop();  // a render that cannot save its progress stops rather than risk more hours
     }
   };
   RenderStats stats;
@@ -392,7 +326,6 @@ int run_render(RenderArgs& args) {
   if (!checkpoint_error.empty()) throw Error("", "--checkpoint", checkpoint_error, ErrorKind::output);
 
   if (stats.cancelled) {
-    const int signal = g_signal.load();
     if (!checkpoint_path.empty()) {
       write_checkpoint(checkpoint_path, snapshot_checkpoint(film, tile_state, options.tile_size, input_hash));
       fmt::print(stderr, "phongrt: interrupted; finished tiles saved to {} (continue with --resume {})\n",
@@ -400,7 +333,7 @@ int run_render(RenderArgs& args) {
     } else {
       fmt::print(stderr, "phongrt: interrupted; nothing written\n");
     }
-    return signal == SIGTERM ? 143 : 130;
+    return interrupt.exit_code();
   }
   write_outputs(args, p, film);
   if (!checkpoint_path.empty()) std::filesystem::remove(checkpoint_path);  // the render is complete
@@ -426,17 +359,8 @@ void add_render_flags(CLI::App* cmd, RenderArgs& a, bool tracing) {
   a.camera_flag = cmd->add_option("--camera", a.camera, "Camera by name or index (default: the scene's first)");
   a.width_flag = cmd->add_option("--width", r.width, "Image width in pixels")->capture_default_str();
   a.height_flag = cmd->add_option("--height", r.height, "Image height in pixels")->capture_default_str();
-  a.shading_flag =
-      cmd->add_option("--shading", r.shading.mode, "Where the reflection model is evaluated")
-          ->type_name("NAME")
-          ->transform(choices(std::map<std::string, ShadingMode>{
-              {"phong", ShadingMode::phong}, {"gouraud", ShadingMode::gouraud}, {"flat", ShadingMode::flat}}))
-          ->default_str("phong");
-  a.model_flag = cmd->add_option("--model", r.shading.model, "Specular lobe")
-                     ->type_name("NAME")
-                     ->transform(choices(std::map<std::string, ReflectionModel>{
-                         {"phong", ReflectionModel::phong}, {"blinn-phong", ReflectionModel::blinn_phong}}))
-                     ->default_str("blinn-phong");
+  a.shading_flag = add_shading_flag(cmd, r.shading.mode);
+  a.model_flag = add_model_flag(cmd, r.shading.model);
   a.profile_flag =
       cmd->add_option("--profile", a.profile, "Parity profile: every convention of one engine at once")
           ->type_name("NAME")
