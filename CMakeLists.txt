@@ -85,6 +85,10 @@ add_executable(phongrt
 )
 target_link_libraries(phongrt PRIVATE phongrt_lib phongrt_warnings CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
+# The library example the README shows.
+add_executable(phongrt_example_render_file examples/render_file.cpp)
+target_link_libraries(phongrt_example_render_file PRIVATE phongrt_lib phongrt_warnings)
+
 if(PHONGRT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -35,3 +35,5 @@ gtest_discover_tests(phongrt_tests DISCOVERY_TIMEOUT 60)
 
 # Command-line behaviour, checked by a shell script that runs the real executable.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:phongrt>)
+add_test(NAME example_render_file COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/example_test.sh
+                                          $<TARGET_FILE:phongrt_example_render_file> $<TARGET_FILE:phongrt>)

@@ -23,6 +23,7 @@ void add_scene_flags(CLI::App* cmd, SceneArgs& args) {
   cmd->add_flag("--ignore-required-extensions", args.load.ignore_required_extensions,
                 "Render glTF files that require extensions phongrt does not support");
   cmd->add_option("--up-axis", args.load.up_axis, "Up axis of OBJ files (Z-up files are turned to Y-up)")
+      ->type_name("NAME")
       ->transform(choices(std::map<std::string, UpAxis>{{"y", UpAxis::y}, {"z", UpAxis::z}}))
       ->default_str("y");
 }
