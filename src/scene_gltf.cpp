@@ -1460,6 +1460,11 @@ class GltfLoader {
       warn(path + ".alphaMode", "'" + source.alphaMode + "' is not an alpha mode; rendered OPAQUE");
     }
     material.double_sided = source.doubleSided;
+    // Not read (phongrt shades with the interpolated vertex normals and has no baked occlusion): say so once each.
+    if (source.normalTexture.index >= 0) {
+      warn(path + ".normalTexture", "normal maps are not supported: shading uses the interpolated vertex normals");
+    }
+    if (source.occlusionTexture.index >= 0) warn(path + ".occlusionTexture", "occlusion maps are not supported and are ignored");
 
     const uint32_t index = static_cast<uint32_t>(materials_.size());
     // Slots in Material::texture_refs() order: base colour and emissive (sRGB), metallic-roughness (linear).

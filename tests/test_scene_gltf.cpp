@@ -489,6 +489,21 @@ TEST_F(GltfTest, TextureOnAThirdUvSetWarnsAndIsDropped) {
   EXPECT_TRUE(has_warning(scene, "TEXCOORD_2 is not supported"));
 }
 
+TEST_F(GltfTest, NormalAndOcclusionMapsWarnThatTheyAreNotRead) {
+  GltfBuilder b;
+  small_png(dir_);
+  b.add("images", {{"uri", "texture.png"}});
+  b.add("textures", {{"source", 0}});
+  b.add("materials", {{"normalTexture", {{"index", 0}}}, {"occlusionTexture", {{"index", 0}}}});
+  b.add("materials", json::object());
+  b.add("nodes", {{"mesh", b.triangle_mesh({{"material", 0}})}});
+  b.scene({0});
+  const Scene scene = load(b);
+  EXPECT_TRUE(has_warning(scene, "materials[0].normalTexture: normal maps are not supported"));
+  EXPECT_TRUE(has_warning(scene, "materials[0].occlusionTexture: occlusion maps are not supported"));
+  EXPECT_EQ(scene.warnings.size(), 2u);  // nothing about the material without maps
+}
+
 TEST_F(GltfTest, MaterialsWithoutTexturesCarryNone) {
   GltfBuilder b;
   b.add("materials", {{"pbrMetallicRoughness", {{"baseColorFactor", {1, 0, 0, 1}}}}});
@@ -1089,9 +1104,12 @@ TEST(GltfRealModels, SheenClothLoadsWithItsUvScale) {
   ASSERT_TRUE(ref.valid());
   // scale (30, −30), no offset, no rotation.
   EXPECT_EQ(ref.uv_transform, Mat3(30, 0, 0, 0, -30, 0, 0, 0, 1));
-  // The unsupported sheen extension is reported once.
+  // The unsupported sheen extension is reported once, and its normal and occlusion maps (the file's only
+  // material has both).
   EXPECT_TRUE(has_warning(scene, "KHR_materials_sheen"));
-  EXPECT_EQ(scene.warnings.size(), 1u);
+  EXPECT_TRUE(has_warning(scene, "normalTexture"));
+  EXPECT_TRUE(has_warning(scene, "occlusionTexture"));
+  EXPECT_EQ(scene.warnings.size(), 3u);
 }
 
 }  // namespace
