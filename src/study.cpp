@@ -27,6 +27,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <mutex>
 #include <set>
@@ -916,6 +917,12 @@ std::string study_frame_path(const std::string& pattern, const StudyFrame& frame
 }
 
 void check_study_frame_paths(const std::string& pattern, const std::vector<StudyFrame>& frames) {
+  // Frames are written only inside the study's folder (subfolders allowed).
+  const std::filesystem::path relative(pattern);
+  const bool climbs = std::any_of(relative.begin(), relative.end(), [](const auto& part) { return part == ".."; });
+  if (relative.is_absolute() || relative.has_root_name() || climbs) {
+    throw Error("", "--name " + pattern, "frame names must stay inside the output folder (no absolute path, no '..')");
+  }
   std::set<std::string> paths;
   for (const StudyFrame& f : frames) {
     if (!paths.insert(study_frame_path(pattern, f)).second) {

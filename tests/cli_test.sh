@@ -295,6 +295,7 @@ grep -q 'Mars/Olympus_Mons' "$tmp/err" || fail "an unknown zone's error does not
 expect_exit 2 "$phongrt" study -o "$tmp/s0" "${place[@]}" --date 2024-12-21 --tz +25; expect_one_error_line
 expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --frames 5/4; expect_one_error_line
 expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --name frame.exr; expect_one_error_line
+expect_exit 2 "$phongrt" study -o "$tmp/s0" "${site[@]}" --name '../f%03d.exr'; expect_one_error_line
 expect_exit 2 "$phongrt" study -o "$tmp/s0" --lon 8 --tz +1 --date 2024-12-21; expect_one_error_line
 expect_exit 2 "$phongrt" study "${site[@]}"; expect_one_error_line
 [[ -e "$tmp/s0" ]] && fail "a rejected study wrote its folder"

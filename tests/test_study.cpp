@@ -582,6 +582,11 @@ TEST(Study, FrameNamesCarryTimestampsOrNumbers) {
   const std::vector<StudyFrame> frames = study_frames(o);
   EXPECT_NO_THROW(check_study_frame_paths("{timestamp}.exr", frames));
   EXPECT_NO_THROW(check_study_frame_paths("%04d.exr", frames));
+  EXPECT_NO_THROW(check_study_frame_paths("exr/%04d.exr", frames));
+  // Nothing is written outside the study's folder.
+  EXPECT_THROW(check_study_frame_paths("../%04d.exr", frames), Error);
+  EXPECT_THROW(check_study_frame_paths("a/../../%04d.exr", frames), Error);
+  EXPECT_THROW(check_study_frame_paths("/tmp/%04d.exr", frames), Error);
 }
 
 TEST(Study, PlanViewLooksDownWithNorthUp) {

@@ -206,7 +206,7 @@ void write_sun_hours_png(const std::string& path, const SunHoursCounts& counts, 
 /// and a printf-style "%d" / "%05d" by the frame index. Throws Error for a pattern with neither.
 std::string study_frame_path(const std::string& pattern, const StudyFrame& frame);
 
-/// Throws Error when `pattern` gives two frames the same path.
+/// Throws Error when `pattern` gives two frames the same path, or leads outside the output folder.
 void check_study_frame_paths(const std::string& pattern, const std::vector<StudyFrame>& frames);
 
 /// The local time of a frame as ISO 8601 with its offset: 2024-12-21T09:00:00+01:00.
