@@ -8,6 +8,7 @@ add_executable(phongrt_tests
   test_default_scene.cpp
   test_fuzz_regressions.cpp
   test_image_io.cpp
+  test_legend.cpp
   test_light.cpp
   test_material.cpp
   test_lights_aov.cpp
@@ -26,7 +27,9 @@ add_executable(phongrt_tests
   test_timezone.cpp
 )
 target_include_directories(phongrt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(phongrt_tests PRIVATE phongrt_lib phongrt_warnings GTest::gtest_main nlohmann_json::nlohmann_json)
+# OpenImageIO: test_legend measures the legend's text with OpenImageIO's own text_size.
+target_link_libraries(phongrt_tests PRIVATE phongrt_lib phongrt_warnings GTest::gtest_main nlohmann_json::nlohmann_json
+                                            PkgConfig::OpenImageIO)
 target_compile_definitions(phongrt_tests PRIVATE
   PHONGRT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PHONGRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
