@@ -1,14 +1,14 @@
 // compare.cpp — image comparison: channel selection and conversion to the comparison space, per-region
 // error metrics through OpenImageIO's ImageBufAlgo::compare, SSIM (Wang et al. 2004), threshold checks,
-// the JSON report and the colour-mapped error heatmap with its legend.
+// the JSON report and the error heatmap (drawn by legend.h).
 #include "phongrt/compare.h"
 
 #include "phongrt/error.h"
+#include "phongrt/legend.h"
 #include "phongrt/math.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
 #include <fmt/core.h>
 
 #include <nlohmann/json.hpp>
@@ -29,9 +29,6 @@ constexpr double kThresholdSlack = 1e-6;
 
 // Region codes of a pixel: not compared, in the lit (or only) region, in the shadowed region.
 constexpr uint8_t kExcluded = 0, kLit = 1, kShadowed = 2;
-
-// The font the heatmap legend is labelled with; OpenImageIO searches the system's font folders for it.
-constexpr const char* kLegendFont = "DejaVuSans";
 
 std::string size_text(const Image& image) { return fmt::format("{}x{}", image.width, image.height); }
 
@@ -547,7 +544,7 @@ void write_compare_json(const std::string& path, const CompareReport& report,
 }
 
 HeatmapInfo write_heatmap(const std::string& path, const CompareReport& report, const HeatmapOptions& options) {
-  const ImageFormat format = image_format_for(path);
+  image_format_for(path);  // an unsupported extension is an error before anything else
   const int width = report.width, height = report.height;
   if (width <= 0 || height <= 0 || report.pixel_error.size() != static_cast<size_t>(width) * height) {
     throw Error(path, "", "the comparison holds no per-pixel errors");
@@ -560,110 +557,40 @@ HeatmapInfo write_heatmap(const std::string& path, const CompareReport& report, 
                    : report.all.max_error > 0.0 ? report.all.max_error
                    : report.threshold > 0.0     ? report.threshold
                                                 : 1.0;
-  const std::string map_name(color_map_name(options.color_map));
 
-  // Legend geometry, in units of the label font size (which grows with the image, 11 to 20 pixels).
-  const int font_px = std::clamp(width / 48, 11, 20);
-  const int canvas_width = std::max(width, 22 * font_px);  // room for five tick labels and the caption
-  const int gap = font_px / 2, bar_top = height + gap, bar_height = font_px, tick_length = font_px / 3;
-  const int label_baseline = bar_top + bar_height + tick_length + font_px + 1;
-  const int caption_baseline = label_baseline + font_px * 3 / 2;
-  const int canvas_height = caption_baseline + gap + font_px / 3;
-  const int bar_left = font_px, bar_right = canvas_width - font_px;  // bar spans [bar_left, bar_right)
-  const int bar_width = bar_right - bar_left;
-
-  // Everything is drawn in display-encoded values: colour-map output (linear) is sRGB-encoded first.
-  const float background = 0.15f, excluded = 0.5f;
-  std::vector<float> canvas(static_cast<size_t>(canvas_width) * canvas_height * 3, background);
-  const auto put = [&](int x, int y, const float* rgb) {
-    std::copy(rgb, rgb + 3, &canvas[(static_cast<size_t>(y) * canvas_width + x) * 3]);
-  };
-
-  // The error image through the colour map, values scaled so that scale_max is the map's top.
-  std::vector<float> normalised(report.pixel_error.size());
-  for (size_t p = 0; p < normalised.size(); ++p) normalised[p] = static_cast<float>(report.pixel_error[p] / info.scale_max);
-  const std::vector<float> rgb = color_map_srgb(normalised, options.color_map);
-  const float grey[3] = {excluded, excluded, excluded};
-  for (int y = 0; y < height; ++y) {
-    for (int x = 0; x < width; ++x) {
-      const size_t p = static_cast<size_t>(y) * width + x;
-      put(x, y, report.pixel_error[p] < 0.0f ? grey : &rgb[p * 3]);
-    }
+  // The error image scaled so that scale_max is the map's top; pixels not compared (error −1) excluded.
+  ColorMappedImage image{width, height, {}, {}};
+  image.values.resize(report.pixel_error.size());
+  image.weights.resize(report.pixel_error.size());
+  for (size_t p = 0; p < report.pixel_error.size(); ++p) {
+    const bool compared = report.pixel_error[p] >= 0.0f;
+    image.values[p] = compared ? static_cast<float>(report.pixel_error[p] / info.scale_max) : 0.0f;
+    image.weights[p] = compared ? 1.0f : 0.0f;
   }
 
-  // The colour bar: the same map over [0, 1] from left to right, with five ticks.
-  std::vector<float> ramp(bar_width);
-  for (int i = 0; i < bar_width; ++i) ramp[i] = bar_width > 1 ? i / float(bar_width - 1) : 0.0f;
-  const std::vector<float> bar = color_map_srgb(ramp, options.color_map);
-  for (int y = bar_top; y < bar_top + bar_height; ++y) {
-    for (int i = 0; i < bar_width; ++i) put(bar_left + i, y, &bar[static_cast<size_t>(i) * 3]);
-  }
-  const float white[3] = {1.0f, 1.0f, 1.0f};
-  constexpr int kTicks = 5;
-  std::array<int, kTicks> tick_x{};
-  for (int t = 0; t < kTicks; ++t) {
-    tick_x[t] = bar_left + static_cast<int>(std::lround(t * (bar_width - 1) / double(kTicks - 1)));
-    for (int y = bar_top + bar_height; y < bar_top + bar_height + tick_length; ++y) put(tick_x[t], y, white);
-  }
-
-  // Tick labels and a caption, when the font can be found.
+  // Captions, longest first: the widest that fits the strip is drawn.
   const std::string space(space_name(report.space));
-  OIIO::ImageBuf canvas_buf(OIIO::ImageSpec(canvas_width, canvas_height, 3, OIIO::TypeDesc::FLOAT), canvas.data());
-  info.labels_drawn = OIIO::ImageBufAlgo::text_size("0", font_px, kLegendFont).defined();
-  if (info.labels_drawn) {
-    for (int t = 0; t < kTicks; ++t) {
-      const double value = info.scale_max * t / (kTicks - 1);
-      const auto align = t == 0 ? OIIO::ImageBufAlgo::TextAlignX::Left
-                         : t == kTicks - 1 ? OIIO::ImageBufAlgo::TextAlignX::Right
-                                           : OIIO::ImageBufAlgo::TextAlignX::Center;
-      info.labels_drawn &= OIIO::ImageBufAlgo::render_text(canvas_buf, tick_x[t], label_baseline,
-                                                           fmt::format("{:.3g}", value), font_px, kLegendFont,
-                                                           white, align);
-    }
-    // The longest caption that fits the strip.
-    const bool clipped = report.all.max_error > info.scale_max;
-    const bool partial = report.all.pixel_count < static_cast<int64_t>(report.pixel_error.size());
-    const std::string long_notes = std::string(clipped ? "; larger errors at the top colour" : "") +
-                                   (partial ? "; grey: not compared" : "");
-    const std::string short_notes = std::string(clipped ? ", clipped" : "") + (partial ? ", grey: not compared" : "");
-    const std::string captions[] = {"max-channel |test - reference|, " + space + long_notes,
-                                    "max-channel |test - reference|, " + space + short_notes,
-                                    "|error|, " + space + short_notes, "|error|, " + space};
-    std::string caption = captions[3];
-    for (const std::string& candidate : captions) {
-      const OIIO::ROI size = OIIO::ImageBufAlgo::text_size(candidate, font_px, kLegendFont);
-      if (size.defined() && size.width() <= bar_width) {
-        caption = candidate;
-        break;
-      }
-    }
-    info.labels_drawn &= OIIO::ImageBufAlgo::render_text(canvas_buf, bar_left, caption_baseline, caption, font_px,
-                                                         kLegendFont, white);
-  }
-  OIIO::geterror();  // a failed font lookup leaves a global error message: clear it
-
-  if (format == ImageFormat::exr) {
-    for (float& v : canvas) v = srgb_decode(v);
-  }
-  const std::string description =
-      fmt::format("phongrt compare heatmap: max-channel |test - reference| in {} values, {} colour map from 0 "
-                  "(left of the bar) to {:.9g} (right); grey = not compared",
-                  space, map_name, info.scale_max);
-  write_atomically(path, [&](const std::string& temp) {
-    const bool is_float = format == ImageFormat::exr;
-    OIIO::ImageSpec spec(canvas_width, canvas_height, 3, is_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", is_float ? "Linear" : "sRGB");
-    spec.attribute("Software", "phongrt");
-    spec.attribute("ImageDescription", description);
-    spec.attribute("phongrt:heatmap_scale_max", fmt::format("{:.9g}", info.scale_max));
-    spec.attribute("phongrt:heatmap_space", space);
-    spec.attribute("phongrt:heatmap_colormap", map_name);
-    auto out = OIIO::ImageOutput::create(temp);
-    if (!out) throw Error(path, "", "cannot create an image writer: " + OIIO::geterror(), ErrorKind::output);
-    if (!out->open(temp, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, canvas.data()) || !out->close()) {
-      throw Error(path, "", "cannot write: " + out->geterror(), ErrorKind::output);
-    }
-  });
+  const std::string map_name(color_map_name(options.color_map));
+  const bool clipped = report.all.max_error > info.scale_max;
+  const bool partial = report.all.pixel_count < static_cast<int64_t>(report.pixel_error.size());
+  const std::string long_notes =
+      std::string(clipped ? "; larger errors at the top colour" : "") + (partial ? "; grey: not compared" : "");
+  const std::string short_notes = std::string(clipped ? ", clipped" : "") + (partial ? ", grey: not compared" : "");
+  LegendOptions legend;
+  legend.color_map = options.color_map;
+  legend.scale_max = info.scale_max;
+  legend.captions = {"max-channel |test - reference|, " + space + long_notes,
+                     "max-channel |test - reference|, " + space + short_notes, "|error|, " + space + short_notes,
+                     "|error|, " + space};
+  legend.metadata = {
+      {"ImageDescription",
+       fmt::format("phongrt compare heatmap: max-channel |test - reference| in {} values, {} colour map from 0 "
+                   "(left of the bar) to {:.9g} (right); grey = not compared",
+                   space, map_name, info.scale_max)},
+      {"phongrt:heatmap_scale_max", fmt::format("{:.9g}", info.scale_max)},
+      {"phongrt:heatmap_space", space},
+      {"phongrt:heatmap_colormap", map_name}};
+  info.labels_drawn = write_color_mapped_image(path, image, legend).labels_drawn;
   return info;
 }
 

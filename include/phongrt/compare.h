@@ -136,8 +136,8 @@ struct HeatmapInfo {
   bool labels_drawn = false;  ///< false when no font was found: the legend bar has no tick labels
 };
 
-/// Writes report.pixel_error as a colour-mapped image with a legend strip below it (colour bar, ticks,
-/// labels when a font is found), atomically; the scale is also in the file's metadata.
+/// Writes report.pixel_error as a colour-mapped image with a legend strip below it (write_color_mapped_image:
+/// colour bar, ticks, labels when a font is found), atomically; the scale is also in the file's metadata.
 HeatmapInfo write_heatmap(const std::string& path, const CompareReport& report, const HeatmapOptions& options);
 
 }  // namespace phongrt
