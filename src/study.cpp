@@ -4,6 +4,7 @@
 #include "phongrt/study.h"
 
 #include "phongrt/error.h"
+#include "phongrt/legend.h"
 #include "phongrt/scene_load.h"
 #include "phongrt/shading.h"
 #include "phongrt/version.h"
@@ -14,9 +15,6 @@
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 #include <tbb/blocked_range.h>
@@ -700,181 +698,38 @@ SunHoursCounts read_sun_hours_exr(const std::string& path) {
   return c;
 }
 
-namespace {
-
-// A 5×7 bitmap font (rows top to bottom, bit 4 = leftmost column) for the legend: digits, lower-case
-// letters and a little punctuation; unknown characters draw as blanks. Drawn after the classic
-// HD44780 character-LCD glyphs.
-const uint8_t* glyph(char c) {
-  static const uint8_t blank[7] = {};
-  static const uint8_t digits[10][7] = {
-      {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}, {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E},
-      {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}, {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E},
-      {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}, {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E},
-      {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}, {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08},
-      {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}, {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}};
-  static const uint8_t letters[26][7] = {
-      {0x00, 0x00, 0x0E, 0x01, 0x0F, 0x11, 0x0F}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x1E},  // a b
-      {0x00, 0x00, 0x0E, 0x10, 0x10, 0x11, 0x0E}, {0x01, 0x01, 0x0D, 0x13, 0x11, 0x11, 0x0F},  // c d
-      {0x00, 0x00, 0x0E, 0x11, 0x1F, 0x10, 0x0E}, {0x06, 0x09, 0x08, 0x1C, 0x08, 0x08, 0x08},  // e f
-      {0x00, 0x00, 0x0F, 0x11, 0x0F, 0x01, 0x0E}, {0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11},  // g h
-      {0x04, 0x00, 0x0C, 0x04, 0x04, 0x04, 0x0E}, {0x02, 0x00, 0x06, 0x02, 0x02, 0x12, 0x0C},  // i j
-      {0x10, 0x10, 0x12, 0x14, 0x18, 0x14, 0x12}, {0x0C, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E},  // k l
-      {0x00, 0x00, 0x1A, 0x15, 0x15, 0x11, 0x11}, {0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11},  // m n
-      {0x00, 0x00, 0x0E, 0x11, 0x11, 0x11, 0x0E}, {0x00, 0x00, 0x1E, 0x11, 0x1E, 0x10, 0x10},  // o p
-      {0x00, 0x00, 0x0D, 0x13, 0x0F, 0x01, 0x01}, {0x00, 0x00, 0x16, 0x19, 0x10, 0x10, 0x10},  // q r
-      {0x00, 0x00, 0x0E, 0x10, 0x0E, 0x01, 0x1E}, {0x08, 0x08, 0x1C, 0x08, 0x08, 0x09, 0x06},  // s t
-      {0x00, 0x00, 0x11, 0x11, 0x11, 0x13, 0x0D}, {0x00, 0x00, 0x11, 0x11, 0x11, 0x0A, 0x04},  // u v
-      {0x00, 0x00, 0x11, 0x11, 0x15, 0x15, 0x0A}, {0x00, 0x00, 0x11, 0x0A, 0x04, 0x0A, 0x11},  // w x
-      {0x00, 0x00, 0x11, 0x11, 0x0F, 0x01, 0x0E}, {0x00, 0x00, 0x1F, 0x02, 0x04, 0x08, 0x1F}};  // y z
-  static const uint8_t dot[7] = {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C};
-  static const uint8_t comma[7] = {0x00, 0x00, 0x00, 0x00, 0x0C, 0x04, 0x08};
-  static const uint8_t minus[7] = {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00};
-  static const uint8_t slash[7] = {0x00, 0x01, 0x02, 0x04, 0x08, 0x10, 0x00};
-  static const uint8_t lparen[7] = {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02};
-  static const uint8_t rparen[7] = {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08};
-  if (c >= '0' && c <= '9') return digits[c - '0'];
-  if (c >= 'a' && c <= 'z') return letters[c - 'a'];
-  switch (c) {
-    case '.': return dot;
-    case ',': return comma;
-    case '-': return minus;
-    case '/': return slash;
-    case '(': return lparen;
-    case ')': return rparen;
-    default: return blank;
-  }
-}
-
-// An 8-bit RGB canvas for the legend.
-struct Canvas {
-  int width = 0, height = 0;
-  std::vector<uint8_t> rgb;
-
-  void set(int x, int y, const uint8_t c[3]) {
-    if (x < 0 || y < 0 || x >= width || y >= height) return;
-    std::copy(c, c + 3, &rgb[(static_cast<size_t>(y) * width + x) * 3]);
-  }
-  void fill(int x0, int y0, int x1, int y1, const uint8_t c[3]) {
-    for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) set(x, y, c);
-    }
-  }
-};
-
-constexpr int kGlyphAdvance = 6;  // 5 columns and a blank one
-
-int text_width(const std::string& text, int scale) { return static_cast<int>(text.size()) * kGlyphAdvance * scale - scale; }
-
-void draw_text(Canvas& canvas, int x, int y, const std::string& text, int scale, const uint8_t colour[3]) {
-  for (char ch : text) {
-    const uint8_t* g = glyph(ch);
-    for (int row = 0; row < 7; ++row) {
-      for (int col = 0; col < 5; ++col) {
-        if ((g[row] >> (4 - col)) & 1u) canvas.fill(x + col * scale, y + row * scale, x + (col + 1) * scale, y + (row + 1) * scale, colour);
-      }
-    }
-    x += kGlyphAdvance * scale;
-  }
-}
-
-uint8_t to_byte(float v) { return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
-
-// Tick spacing for [0, max]: the smallest of 1, 2, 5 × 10^k hours that gives at most six intervals.
-double tick_step(double max) {
-  if (!(max > 0.0)) return 1.0;
-  double step = std::pow(10.0, std::floor(std::log10(max / 6.0)));
-  for (;;) {
-    for (double m : {1.0, 2.0, 5.0}) {
-      if (max / (m * step) <= 6.0) return m * step;
-    }
-    step *= 10.0;
-  }
-}
-
-}  // namespace
-
-void write_sun_hours_png(const std::string& path, const SunHoursCounts& c, ColorMap map) {
+LegendInfo write_sun_hours_png(const std::string& path, const SunHoursCounts& c, ColorMap map) {
   const size_t n = c.pixel_count();
-  if (c.width < 1 || c.height < 1 || c.sunlit.size() != n || c.covered.size() != n) {
+  if (c.width < 1 || c.height < 1 || c.sunlit.size() != n || c.covered.size() != n || c.spp < 1) {
     throw Error(path, "", "the sun-hours tallies do not match their image size", ErrorKind::output);
   }
   const double daylight = daylight_hours(c);
-  constexpr int kScale = 2, kMargin = 12, kLegendHeight = 84;
-  Canvas canvas;
-  canvas.width = std::max(c.width, 400);
-  canvas.height = c.height + kLegendHeight;
-  canvas.rgb.assign(static_cast<size_t>(canvas.width) * canvas.height * 3, 255);
 
-  // The map: the share of its daylight that the seen surface spends in sun, blended with grey by coverage.
-  std::vector<float> share(n, 0.0f);
+  // The map: the share of its daylight that the seen surface spends in sun, weighted by the pixel's coverage.
+  ColorMappedImage image{c.width, c.height, std::vector<float>(n, 0.0f), std::vector<float>(n, 0.0f)};
   for (size_t p = 0; p < n; ++p) {
     const uint64_t daylight_samples = uint64_t(c.covered[p]) * c.shadow_samples * c.sun_up_frames;
-    share[p] = daylight_samples ? static_cast<float>(double(c.sunlit[p]) / double(daylight_samples)) : 0.0f;
-  }
-  const std::vector<float> colours = color_map_srgb(share, map);
-  constexpr float kGrey = 0.5f;
-  for (size_t p = 0; p < n; ++p) {
-    const float coverage = static_cast<float>(c.covered[p]) / static_cast<float>(c.spp);
-    uint8_t rgb[3];
-    for (int k = 0; k < 3; ++k) rgb[k] = to_byte(coverage * colours[p * 3 + k] + (1.0f - coverage) * kGrey);
-    canvas.set(static_cast<int>(p % c.width), static_cast<int>(p / c.width), rgb);
+    image.values[p] = daylight_samples ? static_cast<float>(double(c.sunlit[p]) / double(daylight_samples)) : 0.0f;
+    image.weights[p] = static_cast<float>(c.covered[p]) / static_cast<float>(c.spp);
   }
 
-  // The legend: a title, the colour bar from 0 h to the daylight hours, ticks and their labels.
-  const uint8_t black[3] = {0, 0, 0};
-  const int top = c.height;
-  std::string title = fmt::format("hours in direct sun{}, of {:g} h of daylight",
-                                  c.days > 1 ? fmt::format(" over {} days", c.days) : std::string(), daylight);
-  if (daylight <= 0.0) title = "no daylight in this study";
-  draw_text(canvas, kMargin, top + 8, title, kScale, black);
-  const int bar_x0 = kMargin + 4 * kScale, bar_x1 = canvas.width - kMargin - 4 * kScale;
-  const int bar_y0 = top + 30, bar_y1 = top + 48;
-  std::vector<float> ramp(static_cast<size_t>(bar_x1 - bar_x0));
-  for (size_t i = 0; i < ramp.size(); ++i) ramp[i] = static_cast<float>(i) / static_cast<float>(ramp.size() - 1);
-  const std::vector<float> ramp_colours = color_map_srgb(ramp, map);
-  for (int x = bar_x0; x < bar_x1; ++x) {
-    const size_t i = static_cast<size_t>(x - bar_x0);
-    const uint8_t rgb[3] = {to_byte(ramp_colours[i * 3]), to_byte(ramp_colours[i * 3 + 1]), to_byte(ramp_colours[i * 3 + 2])};
-    canvas.fill(x, bar_y0, x + 1, bar_y1, rgb);
+  // The legend in hours, 0 h to the daylight hours, with the longest title that fits.
+  LegendOptions legend;
+  legend.color_map = map;
+  legend.scale_max = daylight > 0.0 ? daylight : 1.0;
+  legend.unit = "h";
+  const std::string days = c.days > 1 ? fmt::format(" over {} days", c.days) : std::string();
+  const std::string days_short = c.days > 1 ? fmt::format(", {} days", c.days) : std::string();
+  if (daylight > 0.0) {
+    legend.captions = {fmt::format("hours in direct sun{}, of {:g} h of daylight", days, daylight),
+                       fmt::format("hours in sun{}, of {:g} h of daylight", days, daylight),
+                       fmt::format("sun hours{}, of {:g} h", days_short, daylight), "sun hours"};
+  } else {
+    legend.captions = {"no daylight in this study", "no daylight"};
   }
-  // Ticks at whole multiples of the step; the last one says "h"; the maximum is marked too when it is not
-  // a tick and its label fits.
-  const double max_hours = daylight > 0.0 ? daylight : 1.0;
-  const double step = tick_step(max_hours);
-  const int ticks = static_cast<int>(std::floor(max_hours / step * (1.0 + 1e-9)));  // 1e-9: a tick at the maximum
-  const int label_y = bar_y1 + 9;
-  const auto tick_x = [&](double hours) {
-    return bar_x0 + static_cast<int>(std::lround(hours / max_hours * (bar_x1 - bar_x0 - 1)));
-  };
-  int last_label_end = 0;
-  const auto tick = [&](double hours, bool unit, bool major) {
-    const int x = tick_x(hours);
-    canvas.fill(x - kScale / 2, bar_y1, x - kScale / 2 + kScale, bar_y1 + (major ? 6 : 4), black);
-    const std::string label = fmt::format("{:g}", hours) + (unit ? " h" : "");
-    const int number_width = text_width(fmt::format("{:g}", hours), kScale);
-    const int left = std::clamp(x - number_width / 2, 0, canvas.width - text_width(label, kScale));
-    if (left < last_label_end + 3 * kScale) return false;
-    draw_text(canvas, left, label_y, label, kScale, black);
-    last_label_end = left + text_width(label, kScale);
-    return true;
-  };
-  const bool max_is_tick = std::abs(ticks * step - max_hours) <= 1e-9 * max_hours;
-  for (int i = 0; i <= ticks; ++i) tick(i * step, i == ticks && max_is_tick, true);
-  if (!max_is_tick) tick(max_hours, true, false);
-
-  write_atomically(path, [&](const std::string& temp) {
-    OIIO::ImageSpec spec(canvas.width, canvas.height, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-    spec.attribute("Software", "phongrt");
-    spec.attribute("phongrt:study_hash", hex64(c.study_hash));
-    spec.attribute("phongrt:daylight_hours", fmt::format("{}", daylight));
-    auto out = OIIO::ImageOutput::create(temp);
-    if (!out) throw Error(path, "", "cannot create an image writer: " + OIIO::geterror(), ErrorKind::output);
-    if (!out->open(temp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, canvas.rgb.data()) || !out->close()) {
-      throw Error(path, "", "cannot write: " + out->geterror(), ErrorKind::output);
-    }
-  });
+  legend.metadata = {{"phongrt:study_hash", hex64(c.study_hash)},
+                     {"phongrt:daylight_hours", fmt::format("{}", daylight)}};
+  return write_color_mapped_image(path, image, legend);
 }
 
 std::string study_frame_path(const std::string& pattern, const StudyFrame& frame) {

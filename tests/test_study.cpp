@@ -9,6 +9,7 @@
 #include "phongrt/shapes.h"
 #include "test_util.h"
 
+#include <OpenImageIO/imagebufalgo.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -426,6 +427,47 @@ TEST(Study, SlicesMergeIntoTheFullRunBitForBit) {
   Film film = make_film(4, 4, AovSet{}, 0);
   write_image((dir / "render.exr").string(), film);
   EXPECT_THROW(read_sun_hours_exr((dir / "render.exr").string()), Error);
+  fs::remove_all(dir);
+}
+
+TEST(Study, SunHoursPngShowsTheShareInSunUnderAnUncutTitle) {
+  // 320 × 240, a year of daylight at 30-minute steps: the long title cannot fit a 320-pixel strip.
+  SunHoursCounts c;
+  c.width = 320, c.height = 240, c.spp = 4, c.shadow_samples = 1, c.step_minutes = 30;
+  c.sun_up_frames = 17 * 365, c.frames = c.sun_up_frames, c.days = 365;  // 8.5 h a day, 3102.5 h in all
+  c.sunlit.assign(c.pixel_count(), 0);
+  c.covered.assign(c.pixel_count(), 0);
+  const uint32_t all_day = c.sun_up_frames * c.shadow_samples;  // sunlit samples of one covered pixel sample
+  for (int y = 0; y < c.height; ++y) {
+    for (int x = 1; x < c.width; ++x) {  // column 0 sees no surface
+      const size_t p = static_cast<size_t>(y) * c.width + x;
+      c.covered[p] = x < 160 ? 4 : 2;                           // right half: half its samples hit
+      c.sunlit[p] = x < 160 ? 4 * all_day / 2 : 2 * all_day;     // left: half the daylight; right: all of it
+    }
+  }
+  const fs::path dir = fs::temp_directory_path() / ("phongrt_study_png_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "sun_hours.png").string();
+  const LegendInfo info = write_sun_hours_png(path, c);
+  const Image png = read_image(path);
+  EXPECT_EQ(png.width, 320);  // the legend fits the image's width: no band beside it
+  const std::vector<float> mid = color_map_srgb({0.5f, 1.0f}, ColorMap::viridis);
+  const float tolerance = 0.5f / 255 + 1e-6f;  // half an 8-bit level
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(png.at(50, 100, k), mid[k], tolerance) << k;                           // share 0.5
+    EXPECT_NEAR(png.at(250, 100, k), 0.5f * mid[3 + k] + 0.5f * 0.5f, tolerance) << k;  // share 1, coverage 0.5
+    EXPECT_NEAR(png.at(0, 100, k), 0.5f, tolerance) << k;                              // no surface: mid grey
+  }
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find("phongrt:daylight_hours"), std::string::npos);
+  if (!OIIO::ImageBufAlgo::text_size("0", info.font_px, kLegendFont).defined()) {
+    GTEST_SKIP() << "no " << kLegendFont << " font (Debian: fonts-dejavu-core): title not checked";
+  }
+  EXPECT_TRUE(info.labels_drawn);
+  EXPECT_NE(info.caption, "hours in direct sun over 365 days, of 3102.5 h of daylight");  // ~330 px > 298
+  EXPECT_LE(OIIO::ImageBufAlgo::text_size(info.caption, info.font_px, kLegendFont).width(), info.strip_width);
+  EXPECT_EQ(info.strip_width, 320 - 2 * info.font_px);
   fs::remove_all(dir);
 }
 

@@ -7,6 +7,7 @@
 #include "phongrt/accel.h"
 #include "phongrt/camera.h"
 #include "phongrt/colormap.h"
+#include "phongrt/legend.h"
 #include "phongrt/film.h"
 #include "phongrt/image_io.h"
 #include "phongrt/render.h"
@@ -199,8 +200,9 @@ void write_sun_hours_exr(const std::string& path, const SunHoursCounts& counts);
 SunHoursCounts read_sun_hours_exr(const std::string& path);
 
 /// Writes the false-colour PNG of the sun hours (0 h → the map's first colour, the daylight hours → its
-/// last; pixels that see no surface in grey) with a legend strip below marked in hours. Atomic.
-void write_sun_hours_png(const std::string& path, const SunHoursCounts& counts, ColorMap map = ColorMap::viridis);
+/// last; blended with grey by the pixel's coverage) with a legend strip below marked in hours, through
+/// write_color_mapped_image. Atomic. LegendInfo::labels_drawn is false when the legend font is missing.
+LegendInfo write_sun_hours_png(const std::string& path, const SunHoursCounts& counts, ColorMap map = ColorMap::viridis);
 
 /// The frame's image path: `pattern` with "{timestamp}" replaced by the local time (2024-12-21T0900)
 /// and a printf-style "%d" / "%05d" by the frame index. Throws Error for a pattern with neither.

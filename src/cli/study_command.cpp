@@ -94,6 +94,16 @@ void make_output_folder(const std::string& dir) {
   if (ec) throw Error(dir, "", "cannot create the output folder: " + ec.message(), ErrorKind::output);
 }
 
+// Writes the sun-hours PNG and warns, as compare does for its heatmap, when its legend has no text.
+void write_sun_hours_map(const std::string& path, const SunHoursCounts& counts, ColorMap map) {
+  if (!write_sun_hours_png(path, counts, map).labels_drawn) {
+    fmt::print(stderr,
+               "phongrt: warning: {}: no font found for the legend's labels (Debian: fonts-dejavu-core); "
+               "its scale, 0 to {:g} h, is in the file's metadata\n",
+               path, daylight_hours(counts));
+  }
+}
+
 StudyOptions study_options(const StudyArgs& a) {
   if (a.output_dir.empty()) throw Error("", "-o", "a study needs an output folder (-o DIR)");
   if (!a.lat_flag->count() || !a.lon_flag->count()) throw Error("", "--lat/--lon", "a study needs the site's latitude and longitude");
@@ -220,7 +230,7 @@ int run_study_command(StudyArgs& args) {
   if (options.slice.count == 1) {
     map_path = (dir / "sun_hours.exr").string();
     write_sun_hours_exr(map_path, counts);
-    write_sun_hours_png((dir / "sun_hours.png").string(), counts, args.colormap);
+    write_sun_hours_map((dir / "sun_hours.png").string(), counts, args.colormap);
   } else {
     map_path = (dir / fmt::format("sun_hours.part-{}-of-{}.exr", options.slice.index, options.slice.count)).string();
     write_sun_hours_exr(map_path, counts);
@@ -261,7 +271,7 @@ int run_merge_command(const MergeArgs& args) {
   const fs::path dir(args.output_dir);
   const std::string map_path = (dir / "sun_hours.exr").string();
   write_sun_hours_exr(map_path, merged);
-  write_sun_hours_png((dir / "sun_hours.png").string(), merged, args.colormap);
+  write_sun_hours_map((dir / "sun_hours.png").string(), merged, args.colormap);
   if (!args.quiet) {
     fmt::print("merged {} slices, {} frames, {} with the sun up, {:g} daylight hours -> {}\n", parts.size(),
                merged.frames, merged.sun_up_frames, daylight_hours(merged), map_path);
