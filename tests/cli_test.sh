@@ -149,6 +149,18 @@ grep -q '^headlight: yes' "$tmp/out" || fail "info: a scene without lights must 
 expect_exit 0 "$phongrt" info "$data/obj/materials.obj" --json
 grep -q '"width": 2' "$tmp/out" || fail "info --json lacks the texture size"
 grep -q '"headlight": true' "$tmp/out" || fail "info --json lacks the headlight flag"
+# The headlight and framing camera info reports are the ones a render adds (its sidecar records them).
+cp "$tmp/out" "$tmp/info.json"
+expect_exit 0 "$phongrt" render -q "$data/obj/materials.obj" -o "$tmp/hl.exr" --aov all --width 32 --height 18
+if command -v python3 >/dev/null; then
+  python3 - "$tmp/info.json" "$tmp/hl.json" <<'PY' || fail "info's headlight_light or framing_camera differ from the render's"
+import json, sys
+info, side = (json.load(open(p)) for p in sys.argv[1:3])
+assert info["headlight_light"] == side["lights"][0], (info["headlight_light"], side["lights"][0])
+for key in ("position", "forward", "up", "yfov_deg"):
+    assert info["framing_camera"][key] == side["camera"][key], key
+PY
+fi
 
 # --camera by name and by index; an unknown one is an error.
 expect_exit 0 "$phongrt" render -q "$scenes/default.json" --camera default -o "$tmp/c1.png" --width 32 --height 18

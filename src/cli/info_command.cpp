@@ -5,6 +5,7 @@
 #include "scene_args.h"
 
 #include "phongrt/image_io.h"
+#include "phongrt/render.h"
 #include "phongrt/scene_load.h"
 
 #include <fmt/core.h>
@@ -97,6 +98,17 @@ nlohmann::ordered_json describe(const LoadedScene& loaded) {
                                   : nlohmann::ordered_json{{"min", vec(bounds.lower)}, {"max", vec(bounds.upper)}};
   info["headlight"] = scene.lights.empty();
   info["auto_camera"] = scene.cameras.empty();
+  // What render adds: the camera framing the scene (its distance depends on the image's aspect; recorded for
+  // the default 960x540) and the headlight, whose direction follows the camera's orientation only.
+  const RenderOptions defaults;
+  const Camera view = scene.cameras.empty()
+                          ? auto_frame_camera(scene, static_cast<float>(defaults.width) / static_cast<float>(defaults.height))
+                          : scene.cameras.front();
+  if (scene.cameras.empty() && !bounds.empty()) info["framing_camera"] = nlohmann::ordered_json::parse(camera_record(view));
+  if (scene.lights.empty()) {
+    const Light light = headlight(view);
+    info["headlight_light"] = nlohmann::ordered_json::parse(light_record(light, light_layer_names({light.name})[0]));
+  }
   auto& settings = info["settings"] = nlohmann::ordered_json::object();
   const SceneSettings& s = loaded.settings;
   if (s.width) settings["width"] = *s.width;
