@@ -105,6 +105,9 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   Film& film = *job.film;
   const AovSet aovs = film.aovs;
   const bool per_light = aovs.any_per_light();
+  // Data AOVs come from one sample per pixel; without them, no sample needs its distance to the centre.
+  const bool data_aovs = aovs.has(Aov::normal) || aovs.has(Aov::position) || aovs.has(Aov::depth) ||
+                         aovs.has(Aov::object_id) || aovs.has(Aov::primitive_id) || aovs.has(Aov::material_id);
   const size_t lights = scene.lights.size();
   const int tile_w = x1 - x0;
   const size_t tile_pixels = static_cast<size_t>(tile_w) * (y1 - y0);
@@ -224,7 +227,8 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
             }
           }
           // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
-          const float d = glm::length(offset[lane] - Vec2(0.5f));
+          if (!data_aovs) continue;
+          const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
           if (d < scratch.centre_distance[tp]) {
             scratch.centre_distance[tp] = d;
             const size_t p = film.index(px, py);

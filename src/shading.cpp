@@ -22,10 +22,18 @@ Vec3 cosine_hemisphere(Vec3 n, Vec2 u) {
   return d.x * t + d.y * b + z * n;
 }
 
-// One evaluation of the reflection model for light from `light` at point `p` with normal `n`.
-Reflection evaluate_at(Vec3 p, Vec3 n, const ReflectionParams& params, const Light& light, Vec2 u,
-                       const Viewer& viewer, LightSample* sample_out = nullptr) {
-  const LightSample sample = sample_light(light, p, u);
+// True when `light` looks the same from every point (a directional light without a disc): shading then
+// samples it once per packet instead of once per evaluation.
+bool is_uniform(const Light& light) {
+  const auto* sun = std::get_if<DirectionalLight>(&light.shape);
+  return sun && !(sun->angular_diameter_radians > 0.0f);  // the test sample_light makes
+}
+
+// One evaluation of the reflection model for light from `light` at point `p` with normal `n`; `uniform`
+// (optional) is the light's sample when it is the same from every point.
+Reflection evaluate_at(Vec3 p, Vec3 n, const ReflectionParams& params, const Light& light, const LightSample* uniform,
+                       Vec2 u, const Viewer& viewer, LightSample* sample_out = nullptr) {
+  const LightSample sample = uniform ? *uniform : sample_light(light, p, u);
   if (sample_out) *sample_out = sample;
   const Reflection r = reflect_light(n, sample.to_light, viewer.to_viewer(p), params);
   return {r.diffuse * sample.radiance, r.specular * sample.radiance};
@@ -47,32 +55,43 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
   params.normalization = options.normalization;
 }
 
-void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
-                const Viewer& viewer, ShadingMode mode, LightContribution& c) {
+namespace {
+
+// illuminate(), with the light's sample given when it is uniform (is_uniform).
+void illuminate_with(const SurfacePoint& sp, const ReflectionParams& params, const Light& light,
+                     const LightSample* uniform, Vec2 u, const Viewer& viewer, ShadingMode mode, LightContribution& c) {
+  const auto sample_at = [&](Vec3 p) { return uniform ? *uniform : sample_light(light, p, u); };
   Reflection r;
   switch (mode) {
     case ShadingMode::phong:
-      r = evaluate_at(sp.position, sp.shading_normal, params, light, u, viewer, &c.at_hit);
+      r = evaluate_at(sp.position, sp.shading_normal, params, light, uniform, u, viewer, &c.at_hit);
       break;
     case ShadingMode::gouraud:
       // The unshadowed model at each vertex (its position, normal and view direction), blended.
       for (int i = 0; i < 3; ++i) {
-        const Reflection ri = evaluate_at(sp.vertex_position[i], sp.vertex_normal[i], params, light, u, viewer);
+        const Reflection ri = evaluate_at(sp.vertex_position[i], sp.vertex_normal[i], params, light, uniform, u, viewer);
         r.diffuse += sp.barycentric[i] * ri.diffuse;
         r.specular += sp.barycentric[i] * ri.specular;
       }
-      c.at_hit = sample_light(light, sp.position, u);
+      c.at_hit = sample_at(sp.position);
       break;
     case ShadingMode::flat: {
       const Vec3 centroid = (sp.vertex_position[0] + sp.vertex_position[1] + sp.vertex_position[2]) / 3.0f;
-      r = evaluate_at(centroid, sp.geometric_normal, params, light, u, viewer);
-      c.at_hit = sample_light(light, sp.position, u);
+      r = evaluate_at(centroid, sp.geometric_normal, params, light, uniform, u, viewer);
+      c.at_hit = sample_at(sp.position);
       break;
     }
   }
   c.diffuse = r.diffuse;
   c.specular = r.specular;
   c.facing = glm::dot(mode_normal(sp, mode), c.at_hit.to_light) > 0.0f;
+}
+
+}  // namespace
+
+void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
+                const Viewer& viewer, ShadingMode mode, LightContribution& c) {
+  illuminate_with(sp, params, light, nullptr, u, viewer, mode, c);
 }
 
 int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }
@@ -105,12 +124,24 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   const ShadingOptions& options = context.options;
   const Color ambient_light = options.ambient_light.value_or(scene.ambient);
 
-  // Materials, once per lane: ambient and emission are unlit terms.
+  // Materials, once per lane: ambient and emission are unlit terms. A lane with the untextured material of
+  // the lane before copies that lane's values (the same function of the same inputs).
   ReflectionParams params[W];
+  int previous = -1;  // last active lane
   for (int lane = 0; lane < W; ++lane) {
     if (!batch.active.lanes[lane]) continue;
     const SurfacePoint& sp = batch.surface[lane];
     const Material& material = scene.materials[sp.material];
+    if (previous >= 0 && batch.surface[previous].material == sp.material && is_uniform(material)) {
+      params[lane] = params[previous];
+      out.ambient[lane] = out.ambient[previous];
+      out.emission[lane] = out.emission[previous];
+      out.albedo[lane] = out.albedo[previous];
+      out.color[lane] = out.color[previous];
+      previous = lane;
+      continue;
+    }
+    previous = lane;
     const MaterialSample sample = evaluate_material(material, scene.textures, sp.uv);
     reflection_params(material, sample, options, params[lane]);
     out.ambient[lane] = ambient_reflection(sample.ka, ambient_light, options.normalization);
@@ -162,6 +193,13 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
     if (light.enabled) {
       const int samples = shadow_ray_count(light);
       const bool trace = options.shadows && light.cast_shadows;
+      // A directional light without a disc is sampled once for the packet (the sample ignores P and u).
+      LightSample uniform_sample;
+      const LightSample* uniform = nullptr;
+      if (is_uniform(light)) {
+        uniform_sample = sample_light(light, Vec3(0.0f), Vec2(0.5f));
+        uniform = &uniform_sample;
+      }
       for (int j = 0; j < samples; ++j) {
         RayPacket<W> rays;
         LaneMask<W> traced;
@@ -171,7 +209,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           const SurfacePoint& sp = batch.surface[lane];
           const Vec2 u = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
                                              batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
-          illuminate(sp, params[lane], light, u, context.viewer, options.mode, c[lane]);
+          illuminate_with(sp, params[lane], light, uniform, u, context.viewer, options.mode, c[lane]);
           const bool contributes = !is_zero(c[lane].diffuse) || !is_zero(c[lane].specular);
           if (!trace || !c[lane].facing || !(contributes || context.trace_every_light)) continue;
           rays.set_ray(lane, shadow_ray(sp, c[lane].at_hit));
@@ -216,9 +254,11 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       for (int lane = 0; lane < W; ++lane) {
         if (!batch.active.lanes[lane]) continue;
         LightResult& r = result[lane];
-        r.diffuse *= weight;
-        r.specular *= weight;
-        r.visibility *= weight;
+        if (samples > 1) {  // × 1 is exact: skipped
+          r.diffuse *= weight;
+          r.specular *= weight;
+          r.visibility *= weight;
+        }
         out.color[lane] += r.diffuse + r.specular;
       }
     }

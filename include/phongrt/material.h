@@ -98,6 +98,12 @@ Vec4 sample_texture(const Texture& texture, const TextureRef& ref, Vec2 uv);
 MaterialSample evaluate_material(const Material& material, const std::vector<Texture>& textures,
                                  const Vec2 uv[2]);
 
+/// True when `material` reads no texture, so evaluate_material gives the same sample at every uv.
+inline bool is_uniform(const Material& material) {
+  return !material.base_color_texture.valid() && !material.metallic_roughness.texture.valid() &&
+         !material.emission_texture.valid();
+}
+
 /// The exponent to use for `model` when the material's exponent was given for its own model.
 float shininess_for(const Material& material, ReflectionModel model);
 
