@@ -6,6 +6,8 @@ target_link_libraries(phongrt_bench_scenes PUBLIC phongrt_lib PRIVATE phongrt_wa
 # The suite: procedural scenes, render vs. bare-Embree ceiling, scaling, memory.
 add_executable(phongrt_bench phongrt_bench.cpp)
 target_link_libraries(phongrt_bench PRIVATE phongrt_bench_scenes phongrt_warnings CLI11::CLI11 fmt::fmt TBB::tbb)
+# The real models whose glTF loading is timed (skipped when the folder is absent).
+target_compile_definitions(phongrt_bench PRIVATE PHONGRT_SHARED_SCENES="${PROJECT_SOURCE_DIR}/../shared/scenes")
 
 # Micro-benchmarks of the hot functions (Google Benchmark).
 add_executable(phongrt_microbench bench_micro.cpp)

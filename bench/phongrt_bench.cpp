@@ -2,13 +2,15 @@
 // renderer against the bare-Embree ceiling on the same rays (render / ceiling), with all AOVs on, 1→2 thread
 // scaling, ms per frame, and peak resident memory per triangle (each scene measured in a child process).
 // Measurements of one scene are interleaved frame by frame, and medians are reported, because the machine
-// is shared and noisy. `--smoke` runs everything tiny, for the test suite.
+// is shared and noisy. Also the glTF load throughput (parse + accessor decode, then BVH build) of the largest
+// real models in the shared scenes folder. `--smoke` runs everything tiny, for the test suite.
 #include "bench_scenes.h"
 #include "ceiling.h"
 
 #include "phongrt/accel.h"
 #include "phongrt/error.h"
 #include "phongrt/render.h"
+#include "phongrt/scene_gltf.h"
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -75,6 +77,7 @@ struct Row {
   double build_s = 0, ceiling_build_s = 0;
   double render_ms = 0, render_mrays = 0, primary_mrays = 0, shadow_mrays = 0;
   double ceiling_ms = 0, ceiling_mrays = 0, ratio = 0;
+  double primary_ratio = 0;  // camera rays only (no shadows): render / ceiling
   double aov_ms = 0, aov_ratio = 0;
   double one_thread_ms = 0, speedup = 0;
   double bvh_mib = 0;
@@ -127,6 +130,8 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   ceiling_options.height = settings.height;
   ceiling_options.packet_width = Accel::native_packet_width();
   const CeilingScene ceiling(scene, ceiling_options);
+  CeilingOptions ceiling_primary_options = ceiling_options;
+  ceiling_primary_options.shadows = false;
   row.ceiling_build_s = ceiling.build_seconds();
 
   RenderOptions options;
@@ -139,10 +144,10 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   RenderOptions one_thread = options;
   one_thread.threads = 1;
 
-  std::vector<double> render_t, primary_t, aov_t, one_t, ceiling_t;
+  std::vector<double> render_t, primary_t, aov_t, one_t, ceiling_t, ceiling_primary_t;
   RenderStats stats, primary_stats;
   Film film, primary_film, aov_film, one_film;  // reused frame to frame, as an animation would
-  CeilingResult ceiling_result;
+  CeilingResult ceiling_result, ceiling_primary_result;
   for (int f = 0; f < settings.frames + 1; ++f) {  // frame 0 warms caches and thread pools: dropped
     const auto timed = [&](auto&& work, std::vector<double>& out) {
       const auto start = Clock::now();
@@ -152,6 +157,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
     timed([&] { ceiling_result = ceiling.trace(scene, camera, ceiling_options); }, ceiling_t);
     timed([&] { render(scene, accel, camera, options, film, &stats); }, render_t);
     timed([&] { render(scene, accel, camera, primary_only, primary_film, &primary_stats); }, primary_t);
+    timed([&] { ceiling_primary_result = ceiling.trace(scene, camera, ceiling_primary_options); }, ceiling_primary_t);
     timed([&] { render(scene, accel, camera, with_aovs, aov_film); }, aov_t);
     if (f <= std::max(1, settings.frames / 2)) timed([&] { render(scene, accel, camera, one_thread, one_film); }, one_t);
   }
@@ -165,6 +171,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   row.ceiling_ms = 1e3 * t_ceiling;
   row.ceiling_mrays = (ceiling_result.primary_rays + ceiling_result.shadow_rays) / t_ceiling / 1e6;
   row.ratio = row.render_mrays / row.ceiling_mrays;
+  row.primary_ratio = median(ceiling_primary_t) / t_primary;  // the same camera rays: a ratio of times
   row.aov_ms = 1e3 * median(aov_t);
   row.aov_ratio = (stats.primary_rays + stats.shadow_rays) / median(aov_t) / 1e6 / row.ceiling_mrays;
   row.one_thread_ms = 1e3 * median(one_t);
@@ -183,13 +190,13 @@ void print_table(const std::vector<Row>& rows, const Settings& settings) {
   fmt::print("\n{}x{}, 1 spp, 1 light, packets of {}, {} threads; medians of {} frames\n\n", settings.width,
              settings.height, Accel::native_packet_width(), tbb::this_task_arena::max_concurrency(), settings.frames);
   fmt::print("| scene | triangles | BVH build s | BVH MiB | ms/frame | Mrays/s | primary Mrays/s | shadow Mrays/s | "
-             "ceiling Mrays/s | render/ceiling | all AOVs: ms | AOVs/ceiling | 1→2 threads | peak MiB | bytes/tri |\n");
-  fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+             "ceiling Mrays/s | render/ceiling | primary only: render/ceiling | all AOVs: ms | AOVs/ceiling | 1→2 threads | peak MiB | bytes/tri |\n");
+  fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Row& r : rows) {
-    fmt::print("| {} | {} | {:.3f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.1f} | {:.2f} | "
+    fmt::print("| {} | {} | {:.3f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | "
                "{:.2f}× | {:.0f} | {:.0f} |\n",
                r.label, si(r.triangles), r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays,
-               r.shadow_mrays, r.ceiling_mrays, r.ratio, r.aov_ms, r.aov_ratio, r.speedup, r.peak_mib,
+               r.shadow_mrays, r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.speedup, r.peak_mib,
                r.bytes_per_triangle);
   }
 }
@@ -202,12 +209,72 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
     out << fmt::format(
         "  {{\"scene\": \"{}\", \"triangles\": {}, \"build_s\": {:.4f}, \"bvh_mib\": {:.2f}, \"render_ms\": {:.2f}, "
         "\"render_mrays\": {:.2f}, \"primary_mrays\": {:.2f}, \"shadow_mrays\": {:.2f}, \"ceiling_mrays\": {:.2f}, "
-        "\"ratio\": {:.3f}, \"aov_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, \"peak_mib\": {:.1f}, "
+        "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, \"peak_mib\": {:.1f}, "
         "\"bytes_per_triangle\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
-        r.ceiling_mrays, r.ratio, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, i + 1 < rows.size() ? "," : "");
+        r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";
+}
+
+// glTF load throughput of one model: parse + accessor decode (load_gltf), then the BVH build.
+struct LoadRow {
+  std::string model;
+  size_t triangles = 0;
+  double load_s = 0, build_s = 0;
+};
+
+// The `count` largest .gltf/.glb files under `folder` (none when it is absent).
+std::vector<std::filesystem::path> largest_models(const std::string& folder, size_t count) {
+  std::vector<std::pair<uintmax_t, std::filesystem::path>> found;
+  std::error_code ec;
+  if (folder.empty() || !std::filesystem::is_directory(folder, ec)) return {};
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(folder, ec)) {
+    const std::string ext = entry.path().extension().string();
+    if (!entry.is_regular_file() || (ext != ".gltf" && ext != ".glb")) continue;
+    // A .gltf's size is mostly its buffers: count the folder's .bin files with it.
+    uintmax_t bytes = entry.file_size();
+    if (ext == ".gltf") {
+      for (const auto& sibling : std::filesystem::directory_iterator(entry.path().parent_path(), ec)) {
+        if (sibling.path().extension() == ".bin") bytes += sibling.file_size();
+      }
+    }
+    found.emplace_back(bytes, entry.path());
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::filesystem::path> paths;
+  for (size_t i = 0; i < found.size() && i < count; ++i) paths.push_back(found[i].second);
+  return paths;
+}
+
+LoadRow measure_load(const std::filesystem::path& path, int repetitions) {
+  LoadRow row;
+  row.model = path.filename().string();
+  std::vector<double> load_t, build_t;
+  for (int i = 0; i < repetitions + 1; ++i) {  // the first load warms the page cache: dropped
+    const auto start = Clock::now();
+    const Scene scene = load_gltf(path.string());
+    const double load_s = std::chrono::duration<double>(Clock::now() - start).count();
+    const Accel accel(scene);
+    row.triangles = triangle_count(scene);
+    if (i == 0) continue;
+    load_t.push_back(load_s);
+    build_t.push_back(accel.build_seconds());
+  }
+  row.load_s = median(load_t);
+  row.build_s = median(build_t);
+  return row;
+}
+
+void print_load_table(const std::vector<LoadRow>& rows, int repetitions) {
+  if (rows.empty()) return;
+  fmt::print("\nglTF loading (parse + accessor decode, then BVH build); medians of {} loads\n\n", repetitions);
+  fmt::print("| model | triangles | load ms | BVH build ms | load Mtri/s | load + BVH Mtri/s |\n");
+  fmt::print("|---|---:|---:|---:|---:|---:|\n");
+  for (const LoadRow& r : rows) {
+    fmt::print("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", r.model, si(r.triangles), 1e3 * r.load_s,
+               1e3 * r.build_s, r.triangles / r.load_s / 1e6, r.triangles / (r.load_s + r.build_s) / 1e6);
+  }
 }
 
 }  // namespace
@@ -219,6 +286,12 @@ int main(int argc, char** argv) {
   Settings settings;
   std::string scenes = "terrain:10k,terrain:100k,terrain:1M,terrain:10M,spheres:1M,hall:300k";
   std::string json, child;
+#ifdef PHONGRT_SHARED_SCENES
+  std::string models = PHONGRT_SHARED_SCENES;
+#else
+  std::string models;
+#endif
+  int model_count = 3;
   bool smoke = false;
   app.add_option("--scenes", scenes, "Comma-separated KIND:COUNT (kinds: terrain, spheres, hall)")->capture_default_str();
   app.add_option("--width", settings.width)->capture_default_str();
@@ -226,6 +299,9 @@ int main(int argc, char** argv) {
   app.add_option("--frames", settings.frames, "Timed frames per measurement (medians)")->capture_default_str();
   app.add_option("--json", json, "Also write the results as JSON");
   app.add_flag("!--no-memory", settings.memory, "Skip the peak-memory child processes");
+  app.add_option("--models", models, "Folder of real glTF models: the largest are load-timed ('' = none)")
+      ->capture_default_str();
+  app.add_option("--model-count", model_count, "How many of the largest models to load-time")->capture_default_str();
   app.add_flag("--smoke", smoke, "Tiny run of every measurement (for the test suite)");
   app.add_option("--child", child)->group("");  // internal: one scene's peak memory
   CLI11_PARSE(app, argc, argv);
@@ -239,6 +315,7 @@ int main(int argc, char** argv) {
       settings.width = 64;
       settings.height = 36;
       settings.frames = 1;
+      model_count = std::min(model_count, 1);
     }
     std::vector<Row> rows;
     for (const SceneSpec& spec : parse_specs(scenes)) {
@@ -246,6 +323,11 @@ int main(int argc, char** argv) {
       fmt::print(stderr, "measured {}\n", spec.label);
     }
     print_table(rows, settings);
+    std::vector<LoadRow> loads;
+    for (const auto& path : largest_models(models, static_cast<size_t>(std::max(0, model_count)))) {
+      loads.push_back(measure_load(path, settings.frames));
+    }
+    print_load_table(loads, settings.frames);
     if (!json.empty()) write_json(json, rows);
   } catch (const std::exception& e) {
     fmt::print(stderr, "phongrt_bench: error: {}\n", e.what());
