@@ -185,11 +185,15 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
           for (int lane = 0; lane < W; ++lane) {
             if (batch.active.lanes[lane]) prefetch_surface(scene, hit[lane].instance, hit[lane].primitive, 1);
           }
+          uint32_t instance[W], primitive[W];
+          Vec2 bary[W];
+          Vec3 direction[W];
           for (int lane = 0; lane < W; ++lane) {
-            if (!batch.active.lanes[lane]) continue;
-            make_surface_point(scene, hit[lane].instance, hit[lane].primitive, Vec2(hit[lane].u, hit[lane].v),
-                               packet.direction(lane), batch.surface[lane]);
+            instance[lane] = hit[lane].instance, primitive[lane] = hit[lane].primitive;
+            bary[lane] = Vec2(hit[lane].u, hit[lane].v);
+            direction[lane] = packet.direction(lane);
           }
+          make_surface_points(scene, W, batch.active.lanes, instance, primitive, bary, direction, batch.surface);
         }
         if (job.record) {
           for (int lane = 0; lane < W; ++lane) {
