@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -65,6 +66,14 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
 }
 
+// User + system CPU seconds of the whole process (all threads): unlike the wall clock, it does not count
+// the time other programs on a shared machine hold the cores.
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 long peak_rss_kib() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -82,24 +91,30 @@ struct Row {
   double one_thread_ms = 0, speedup = 0;
   double bvh_mib = 0;
   double peak_mib = 0, bytes_per_triangle = 0;
+  double baseline_mib = 0, scene_mib = 0, bvh_peak_mib = 0;  // peak RSS before the scene, after it, after the BVH
   uint64_t primary_rays = 0, shadow_rays = 0;
 };
 
 struct Settings {
   int width = 1920, height = 1080, frames = 5;
+  int threads = 0;        // 0 = all
+  bool cpu_time = false;  // time by the process's CPU seconds instead of the wall clock
   bool memory = true;
   std::string self;
 };
 
 // Child mode: build the scene, its BVH and one frame, then report the peak resident set.
 int run_child(const SceneSpec& spec, const Settings& settings) {
+  const long baseline = peak_rss_kib();  // the program and its libraries, before any scene data
   const Scene scene = make_bench_scene(spec.kind, spec.triangles);
+  const long with_scene = peak_rss_kib();
   const Accel accel(scene);
+  const long with_bvh = peak_rss_kib();
   RenderOptions options;
   options.width = settings.width;
   options.height = settings.height;
   render(scene, accel, scene.cameras[0], options);
-  fmt::print("{} {}\n", triangle_count(scene), peak_rss_kib());
+  fmt::print("{} {} {} {} {}\n", triangle_count(scene), peak_rss_kib(), baseline, with_scene, with_bvh);
   return 0;
 }
 
@@ -108,12 +123,16 @@ void measure_memory(const SceneSpec& spec, const Settings& settings, Row& row) {
                                           settings.width, settings.height);
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
   size_t triangles = 0;
-  long kib = 0;
-  if (!pipe || std::fscanf(pipe.get(), "%zu %ld", &triangles, &kib) != 2) {
+  long kib = 0, baseline = 0, with_scene = 0, with_bvh = 0;
+  if (!pipe || std::fscanf(pipe.get(), "%zu %ld %ld %ld %ld", &triangles, &kib, &baseline, &with_scene, &with_bvh) != 5) {
     throw Error("", "bench", "memory child failed for " + spec.label);
   }
   row.peak_mib = kib / 1024.0;
-  row.bytes_per_triangle = triangles ? kib * 1024.0 / static_cast<double>(triangles) : 0.0;
+  row.baseline_mib = baseline / 1024.0;
+  row.scene_mib = with_scene / 1024.0;
+  row.bvh_peak_mib = with_bvh / 1024.0;
+  // Per triangle: what the scene, its BVH and a frame add to the program's own resident set.
+  row.bytes_per_triangle = triangles ? (kib - baseline) * 1024.0 / static_cast<double>(triangles) : 0.0;
 }
 
 Row measure(const SceneSpec& spec, const Settings& settings) {
@@ -129,6 +148,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   ceiling_options.width = settings.width;
   ceiling_options.height = settings.height;
   ceiling_options.packet_width = Accel::native_packet_width();
+  ceiling_options.threads = settings.threads;
   const CeilingScene ceiling(scene, ceiling_options);
   CeilingOptions ceiling_primary_options = ceiling_options;
   ceiling_primary_options.shadows = false;
@@ -137,6 +157,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   RenderOptions options;
   options.width = settings.width;
   options.height = settings.height;
+  options.threads = settings.threads;
   RenderOptions primary_only = options;
   primary_only.shading.shadows = false;
   RenderOptions with_aovs = options;
@@ -151,15 +172,19 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   for (int f = 0; f < settings.frames + 1; ++f) {  // frame 0 warms caches and thread pools: dropped
     const auto timed = [&](auto&& work, std::vector<double>& out) {
       const auto start = Clock::now();
+      const double cpu_start = process_cpu_seconds();
       work();
-      if (f > 0) out.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+      const double seconds = settings.cpu_time ? process_cpu_seconds() - cpu_start
+                                               : std::chrono::duration<double>(Clock::now() - start).count();
+      if (f > 0) out.push_back(seconds);
     };
     timed([&] { ceiling_result = ceiling.trace(scene, camera, ceiling_options); }, ceiling_t);
     timed([&] { render(scene, accel, camera, options, film, &stats); }, render_t);
     timed([&] { render(scene, accel, camera, primary_only, primary_film, &primary_stats); }, primary_t);
     timed([&] { ceiling_primary_result = ceiling.trace(scene, camera, ceiling_primary_options); }, ceiling_primary_t);
     timed([&] { render(scene, accel, camera, with_aovs, aov_film); }, aov_t);
-    if (f <= std::max(1, settings.frames / 2)) timed([&] { render(scene, accel, camera, one_thread, one_film); }, one_t);
+    // CPU seconds do not show a speed-up: the scaling run is skipped then.
+    if (!settings.cpu_time && f <= std::max(1, settings.frames / 2)) timed([&] { render(scene, accel, camera, one_thread, one_film); }, one_t);
   }
   const double t_render = median(render_t), t_primary = median(primary_t), t_ceiling = median(ceiling_t);
   row.primary_rays = stats.primary_rays;
@@ -175,7 +200,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   row.aov_ms = 1e3 * median(aov_t);
   row.aov_ratio = (stats.primary_rays + stats.shadow_rays) / median(aov_t) / 1e6 / row.ceiling_mrays;
   row.one_thread_ms = 1e3 * median(one_t);
-  row.speedup = row.one_thread_ms / row.render_ms;
+  row.speedup = settings.cpu_time ? 0.0 : row.one_thread_ms / row.render_ms;
   if (settings.memory) measure_memory(spec, settings, row);
   return row;
 }
@@ -187,10 +212,12 @@ std::string si(size_t n) {
 }
 
 void print_table(const std::vector<Row>& rows, const Settings& settings) {
-  fmt::print("\n{}x{}, 1 spp, 1 light, packets of {}, {} threads; medians of {} frames\n\n", settings.width,
-             settings.height, Accel::native_packet_width(), tbb::this_task_arena::max_concurrency(), settings.frames);
+  fmt::print("\n{}x{}, 1 spp, 1 light, packets of {}, {} threads; medians of {} frames{}\n\n", settings.width,
+             settings.height, Accel::native_packet_width(),
+             settings.threads > 0 ? settings.threads : tbb::this_task_arena::max_concurrency(), settings.frames,
+             settings.cpu_time ? ", timed in process CPU seconds (ms/frame = CPU ms)" : "");
   fmt::print("| scene | triangles | BVH build s | BVH MiB | ms/frame | Mrays/s | primary Mrays/s | shadow Mrays/s | "
-             "ceiling Mrays/s | render/ceiling | primary only: render/ceiling | all AOVs: ms | AOVs/ceiling | 1→2 threads | peak MiB | bytes/tri |\n");
+             "ceiling Mrays/s | render/ceiling | primary only: render/ceiling | all AOVs: ms | AOVs/ceiling | 1→2 threads | peak MiB | bytes/tri over baseline |\n");
   fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Row& r : rows) {
     fmt::print("| {} | {} | {:.3f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | "
@@ -210,9 +237,10 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
         "  {{\"scene\": \"{}\", \"triangles\": {}, \"build_s\": {:.4f}, \"bvh_mib\": {:.2f}, \"render_ms\": {:.2f}, "
         "\"render_mrays\": {:.2f}, \"primary_mrays\": {:.2f}, \"shadow_mrays\": {:.2f}, \"ceiling_mrays\": {:.2f}, "
         "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, \"peak_mib\": {:.1f}, "
-        "\"bytes_per_triangle\": {:.1f}}}{}\n",
+        "\"bytes_per_triangle\": {:.1f}, \"baseline_mib\": {:.1f}, \"scene_peak_mib\": {:.1f}, \"bvh_peak_mib\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
-        r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, i + 1 < rows.size() ? "," : "");
+        r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
+        i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";
 }
@@ -299,6 +327,8 @@ int main(int argc, char** argv) {
   app.add_option("--frames", settings.frames, "Timed frames per measurement (medians)")->capture_default_str();
   app.add_option("--json", json, "Also write the results as JSON");
   app.add_flag("!--no-memory", settings.memory, "Skip the peak-memory child processes");
+  app.add_option("--threads", settings.threads, "Threads for the ceiling and the renders (0 = all)")->capture_default_str();
+  app.add_flag("--cpu-time", settings.cpu_time, "Time by process CPU seconds (robust on a shared machine; no scaling run)");
   app.add_option("--models", models, "Folder of real glTF models: the largest are load-timed ('' = none)")
       ->capture_default_str();
   app.add_option("--model-count", model_count, "How many of the largest models to load-time")->capture_default_str();
