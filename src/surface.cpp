@@ -25,77 +25,7 @@ Vec2 interpolate_uv(const std::vector<Vec2>& uvs, const uint32_t v[3], Vec3 b) {
   return b.x * uvs[v[0]] + b.y * uvs[v[1]] + b.z * uvs[v[2]];
 }
 
-}  // namespace
-
-void make_surface_point(const Scene& scene, uint32_t instance_index, uint32_t primitive, Vec2 bary,
-                        Vec3 ray_direction, SurfacePoint& sp) {
-  const Instance& instance = scene.instances[instance_index];
-  const Mesh& mesh = scene.meshes[instance.mesh];
-  uint32_t v[3];
-  triangle_vertices(mesh, primitive, v);
-  const Vec3 b(1.0f - bary.x - bary.y, bary.x, bary.y);
-  // Everything is computed in named locals (no arrays filled in loops) and stored once: reading back
-  // vectors written piecemeal stalls on store forwarding (measured: 12% of this function's time).
-
-  // World-space vertices and position (interpolated, not t along the ray: it lies on the triangle).
-  Vec3 p0 = mesh.positions[v[0]], p1 = mesh.positions[v[1]], p2 = mesh.positions[v[2]];
-  if (!instance.identity) {
-    p0 = transform_point(instance.world_from_object, p0);
-    p1 = transform_point(instance.world_from_object, p1);
-    p2 = transform_point(instance.world_from_object, p2);
-  }
-  const Vec3 position = b.x * p0 + b.y * p1 + b.z * p2;
-
-  // Face normal from the counter-clockwise winding; a mirroring transform reverses the winding.
-  Vec3 face = glm::cross(p1 - p0, p2 - p0);
-  if (instance.flips_winding) face = -face;
-  Vec3 ng = safe_normalize(face, Vec3(0.0f, 1.0f, 0.0f));
-
-  // Shading normal: the inverse-transpose transforms each vertex normal; blend, then renormalise.
-  // Unusable normals (zero, NaN) fall back to the face normal.
-  Vec3 n0 = ng, n1 = ng, n2 = ng;
-  Vec3 shading = ng;
-  if (!mesh.normals.empty()) {
-    Vec3 raw0 = mesh.normals[v[0]], raw1 = mesh.normals[v[1]], raw2 = mesh.normals[v[2]];
-    if (!instance.identity) {
-      raw0 = instance.normal_from_object * raw0;
-      raw1 = instance.normal_from_object * raw1;
-      raw2 = instance.normal_from_object * raw2;
-    }
-    n0 = safe_normalize(raw0, ng);
-    n1 = safe_normalize(raw1, ng);
-    n2 = safe_normalize(raw2, ng);
-    shading = safe_normalize(b.x * n0 + b.y * n1 + b.z * n2, ng);
-  }
-
-  // Which side the viewer sees; double-sided materials turn every normal towards the viewer.
-  bool back_face = glm::dot(ng, ray_direction) > 0.0f;
-  const bool flip = back_face && scene.materials[mesh.material].double_sided;
-  if (flip) {
-    ng = -ng;
-    shading = -shading;
-    n0 = -n0, n1 = -n1, n2 = -n2;
-    back_face = false;
-  }
-
-  sp.position = position;
-  sp.geometric_normal = ng;
-  sp.shading_normal = shading;
-  sp.barycentric = b;
-  for (int set = 0; set < 2; ++set) sp.uv[set] = interpolate_uv(mesh.uvs[set], v, b);
-  sp.vertex_position[0] = p0, sp.vertex_position[1] = p1, sp.vertex_position[2] = p2;
-  sp.vertex_normal[0] = n0, sp.vertex_normal[1] = n1, sp.vertex_normal[2] = n2;
-  sp.instance = instance_index;
-  sp.mesh = instance.mesh;
-  sp.primitive = primitive;
-  sp.material = mesh.material;
-  sp.object = instance.object;
-  sp.back_face = back_face;
-  sp.flipped = flip;
-}
-
-namespace {
-
+// Lanes of the widest packet (Embree's 16-wide).
 constexpr int kMaxLanes = 16;
 
 // safe_normalize() of the lanes' vectors (x, y, z), with the fallback (fx, fy, fz), in place, four lanes per
@@ -132,6 +62,7 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
                          const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfacePoint* out) {
   // Gather, lane by lane: the triangles' world-space vertices and normals, as arrays of components.
   // Inactive lanes hold a harmless unit triangle and are never written back.
+  lanes = std::clamp(lanes, 0, kMaxLanes);  // the lane arrays' size
   float p[3][3][kMaxLanes], n[3][3][kMaxLanes], b[3][kMaxLanes], dir[3][kMaxLanes];
   bool has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];
   uint32_t v[kMaxLanes][3];
@@ -169,7 +100,8 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
     }
   }
 
-  // Position (interpolated: it lies on the triangle) and face normal, as make_surface_point computes them.
+  // Position (interpolated, not t along the ray: it lies on the triangle) and the face normal from the
+  // counter-clockwise winding; a mirroring transform reverses the winding.
   float pos[3][kMaxLanes], ng[3][kMaxLanes], up[3][kMaxLanes];
   for (int i = 0; i < kMaxLanes; ++i) {
     for (int c = 0; c < 3; ++c) pos[c][i] = b[0][i] * p[0][c][i] + b[1][i] * p[1][c][i] + b[2][i] * p[2][c][i];
@@ -225,6 +157,12 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
     sp.back_face = back_face;
     sp.flipped = flip;
   }
+}
+
+void make_surface_point(const Scene& scene, uint32_t instance, uint32_t primitive, Vec2 bary, Vec3 ray_direction,
+                        SurfacePoint& sp) {
+  const int32_t active = -1;
+  make_surface_points(scene, 1, &active, &instance, &primitive, &bary, &ray_direction, &sp);
 }
 
 float surface_alpha(const Scene& scene, const Instance& instance, uint32_t primitive, Vec2 bary) {

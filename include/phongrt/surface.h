@@ -35,8 +35,8 @@ inline SurfacePoint make_surface_point(const Scene& scene, uint32_t instance, ui
   return sp;
 }
 
-/// make_surface_point for the `lanes` (≤ 16) hits of a packet, skipping lanes whose `active` entry is 0: the
-/// same arithmetic in the same order, so the same bits, with the normalisations computed lane-parallel.
+/// make_surface_point for the `lanes` (≤ 16) hits of a packet, skipping lanes whose `active` entry is 0 (the
+/// one implementation: make_surface_point is its one-lane case); the normalisations run lane-parallel.
 void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
                          const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfacePoint* out);
 
