@@ -105,6 +105,9 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   Film& film = *job.film;
   const AovSet aovs = film.aovs;
   const bool per_light = aovs.any_per_light();
+  // Data AOVs come from one sample per pixel; without them, no sample needs its distance to the centre.
+  const bool data_aovs = aovs.has(Aov::normal) || aovs.has(Aov::position) || aovs.has(Aov::depth) ||
+                         aovs.has(Aov::object_id) || aovs.has(Aov::primitive_id) || aovs.has(Aov::material_id);
   const size_t lights = scene.lights.size();
   const int tile_w = x1 - x0;
   const size_t tile_pixels = static_cast<size_t>(tile_w) * (y1 - y0);
@@ -182,11 +185,15 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
           for (int lane = 0; lane < W; ++lane) {
             if (batch.active.lanes[lane]) prefetch_surface(scene, hit[lane].instance, hit[lane].primitive, 1);
           }
+          uint32_t instance[W], primitive[W];
+          Vec2 bary[W];
+          Vec3 direction[W];
           for (int lane = 0; lane < W; ++lane) {
-            if (!batch.active.lanes[lane]) continue;
-            make_surface_point(scene, hit[lane].instance, hit[lane].primitive, Vec2(hit[lane].u, hit[lane].v),
-                               packet.direction(lane), batch.surface[lane]);
+            instance[lane] = hit[lane].instance, primitive[lane] = hit[lane].primitive;
+            bary[lane] = Vec2(hit[lane].u, hit[lane].v);
+            direction[lane] = packet.direction(lane);
           }
+          make_surface_points(scene, W, batch.active.lanes, instance, primitive, bary, direction, batch.surface);
         }
         if (job.record) {
           for (int lane = 0; lane < W; ++lane) {
@@ -224,7 +231,8 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
             }
           }
           // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
-          const float d = glm::length(offset[lane] - Vec2(0.5f));
+          if (!data_aovs) continue;
+          const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
           if (d < scratch.centre_distance[tp]) {
             scratch.centre_distance[tp] = d;
             const size_t p = film.index(px, py);
