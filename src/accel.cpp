@@ -132,15 +132,21 @@ struct Accel::Impl {
                        bool identity, GeometryData* data, const AccelOptions& options) {
     RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetGeometryBuildQuality(geometry, embree_quality(options.quality));
-    // Vertices are copied (Embree pads its buffer for 16-byte loads); indices are shared.
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                                 RTC_FORMAT_FLOAT3, sizeof(Vec3),
-                                                                 mesh.positions.size()));
-    check("vertex buffer");
-    for (size_t v = 0; v < mesh.positions.size(); ++v) {
-      const Vec3 p = identity ? mesh.positions[v] : transform_point(transform, mesh.positions[v]);
-      vertices[3 * v + 0] = p.x, vertices[3 * v + 1] = p.y, vertices[3 * v + 2] = p.z;
+    // Indices are shared; so are positions in world space whose allocation allows Embree's 16-byte load of the
+    // last vertex (saves a copy: 12 bytes a vertex). Others are copied (transformed) into Embree's padded buffer.
+    if (identity && has_embree_padding(mesh)) {
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.positions.data(), 0,
+                                 sizeof(Vec3), mesh.positions.size());
+    } else {
+      auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                                   RTC_FORMAT_FLOAT3, sizeof(Vec3),
+                                                                   mesh.positions.size()));
+      for (size_t v = 0; v < mesh.positions.size(); ++v) {
+        const Vec3 p = identity ? mesh.positions[v] : transform_point(transform, mesh.positions[v]);
+        vertices[3 * v + 0] = p.x, vertices[3 * v + 1] = p.y, vertices[3 * v + 2] = p.z;
+      }
     }
+    check("vertex buffer");
     rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh.indices.data(), 0,
                                3 * sizeof(uint32_t), mesh.triangle_count());
     const Material& material = source.materials[mesh.material];

@@ -24,6 +24,7 @@ void bake_single_instances(Scene& scene) {
   for (const Instance& instance : scene.instances) ++uses[instance.mesh];
   for (Mesh& mesh : scene.meshes) {
     for (Vec3& n : mesh.normals) n = safe_normalize(n, Vec3(0.0f));
+    if (!has_embree_padding(mesh)) mesh.positions.reserve(mesh.positions.size() + 1);  // accel shares them
   }
   for (Instance& instance : scene.instances) {
     if (instance.identity || uses[instance.mesh] != 1) continue;

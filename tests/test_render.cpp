@@ -223,6 +223,28 @@ TEST(Render, ImagesAreBitIdenticalForAnyThreadCount) {
   EXPECT_EQ(one.object_id, two.object_id);
 }
 
+TEST(Render, PositionsSharedWithEmbreeOrCopiedGiveTheSameImage) {
+  // The default scene is baked: every mesh leaves room for Embree's 16-byte load, so Embree reads the
+  // positions in place. Without that room, Accel copies them: the same BVH input, the same image.
+  const Scene shared = make_default_scene();
+  for (const Mesh& mesh : shared.meshes) EXPECT_TRUE(has_embree_padding(mesh)) << mesh.name;
+  Scene copied = shared;
+  for (Mesh& mesh : copied.meshes) {
+    mesh.positions = std::vector<Vec3>(mesh.positions.begin(), mesh.positions.end());  // exact capacity
+  }
+  ASSERT_FALSE(has_embree_padding(copied.meshes[0]));
+  RenderOptions options = small_options(120, 68);
+  options.spp = 2;
+  options.aovs = AovSet::all();
+  const Accel shared_accel(shared), copied_accel(copied);
+  const Film a = render(shared, shared_accel, shared.cameras[0], options);
+  const Film b = render(copied, copied_accel, copied.cameras[0], options);
+  ASSERT_EQ(a.beauty.size(), b.beauty.size());
+  EXPECT_EQ(std::memcmp(a.beauty.data(), b.beauty.data(), a.beauty.size() * sizeof(Vec4)), 0);
+  EXPECT_EQ(a.depth, b.depth);
+  EXPECT_EQ(a.primitive_id, b.primitive_id);
+}
+
 TEST(Render, PacketWidthsGiveTheSameImage) {
   const Scene scene = make_default_scene();
   const Accel accel(scene);

@@ -75,7 +75,8 @@ struct HitRef {
 /// The scene's BVH. Move-only; owns the Embree device. Queries are thread-safe.
 class Accel {
  public:
-  /// Builds the BVH of `scene` (which must outlive the Accel: filters read its materials).
+  /// Builds the BVH of `scene`, which must outlive the Accel and keep its meshes unchanged: filters read its
+  /// materials, and Embree reads its indices and (has_embree_padding) world-space positions in place.
   Accel(const Scene& scene, const AccelOptions& options = {});
   ~Accel();
   Accel(Accel&&) noexcept;

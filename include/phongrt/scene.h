@@ -79,7 +79,12 @@ uint32_t add_mesh_object(Scene& scene, Mesh mesh, const Mat4& world_from_object,
 /// winding reversed under a mirror) and gives its instance the identity: hits on such meshes need no
 /// transforms. Also normalises every mesh's vertex normals, zeroing unusable ones (zero, NaN), which
 /// shading then replaces by the face normal. Meshes placed several times stay shared, in object space.
+/// Leaves room for one more position after each mesh's last (see has_embree_padding).
 void bake_single_instances(Scene& scene);
+
+/// Whether Embree may read the mesh's positions in place: it loads the last vertex with a 16-byte load, so
+/// the allocation must extend at least one element past the last position.
+inline bool has_embree_padding(const Mesh& mesh) { return mesh.positions.capacity() > mesh.positions.size(); }
 
 /// Largest world coordinate accepted. Embree refuses rays beyond ±1.8e18, and float spacing there is
 /// already 1e11; 1e15 keeps every ray, offset and bound valid with a wide margin.
