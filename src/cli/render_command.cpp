@@ -151,8 +151,6 @@ void print_aov_list() {
 
 // ---- preparing a render -------------------------------------------------------------------------------------
 
-// Whether a flag was given (flags a subcommand does not have never are).
-bool given(const CLI::Option* flag) { return flag && flag->count() > 0; }
 
 // Bytes of the film and the per-thread tile scratch for these options.
 uint64_t film_bytes(const RenderOptions& o, size_t lights) {

@@ -33,6 +33,9 @@ CLI::Validator choices(const std::map<std::string, E>& map) {
   return validator;
 }
 
+/// Whether a flag was given (flags a subcommand does not have, null here, never are).
+inline bool given(const CLI::Option* flag) { return flag && flag->count() > 0; }
+
 /// --shading phong|gouraud|flat and --model phong|blinn-phong.
 CLI::Option* add_shading_flag(CLI::App* cmd, ShadingMode& mode);
 CLI::Option* add_model_flag(CLI::App* cmd, ReflectionModel& model);

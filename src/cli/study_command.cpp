@@ -157,7 +157,6 @@ int run_study_command(StudyArgs& args) {
   // The scene file's render settings apply where no flag was given.
   const SceneSettings& settings = loaded.settings;
   RenderOptions& r = options.render;
-  const auto given = [](const CLI::Option* flag) { return flag->count() > 0; };
   if (!given(args.width_flag) && settings.width) r.width = *settings.width;
   if (!given(args.height_flag) && settings.height) r.height = *settings.height;
   if (!given(args.spp_flag) && settings.spp) r.spp = *settings.spp;
