@@ -67,6 +67,10 @@ add_library(phongrt::phongrt ALIAS phongrt_lib)
 set_target_properties(phongrt_lib PROPERTIES OUTPUT_NAME phongrt)
 target_include_directories(phongrt_lib PUBLIC include)
 target_compile_definitions(phongrt_lib PRIVATE PHONGRT_VERSION="${PROJECT_VERSION}")
+# The shading lane loops (reflect_light_lanes) vectorise: the library never reads errno nor traps on float
+# exceptions, so sqrt needs no errno path and selects may compute both arms; `omp simd` marks the loops
+# (no OpenMP runtime). None of these changes a result.
+target_compile_options(phongrt_lib PRIVATE -fno-math-errno -fno-trapping-math -fopenmp-simd)
 target_link_libraries(phongrt_lib
   PUBLIC glm::glm
   PRIVATE phongrt_warnings embree TBB::tbb PkgConfig::OpenImageIO PkgConfig::OpenEXR

@@ -29,16 +29,6 @@ bool is_uniform(const Light& light) {
   return sun && !(sun->angular_diameter_radians > 0.0f);  // the test sample_light makes
 }
 
-// One evaluation of the reflection model for light from `light` at point `p` with normal `n`; `uniform`
-// (optional) is the light's sample when it is the same from every point.
-Reflection evaluate_at(Vec3 p, Vec3 n, const ReflectionParams& params, const Light& light, const LightSample* uniform,
-                       Vec2 u, const Viewer& viewer, LightSample* sample_out = nullptr) {
-  const LightSample sample = uniform ? *uniform : sample_light(light, p, u);
-  if (sample_out) *sample_out = sample;
-  const Reflection r = reflect_light(n, sample.to_light, viewer.to_viewer(p), params);
-  return {r.diffuse * sample.radiance, r.specular * sample.radiance};
-}
-
 }  // namespace
 
 void reflection_params(const Material& material, const MaterialSample& sample, const ShadingOptions& options,
@@ -57,41 +47,105 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
 
 namespace {
 
-// illuminate(), with the light's sample given when it is uniform (is_uniform).
-void illuminate_with(const SurfacePoint& sp, const ReflectionParams& params, const Light& light,
-                     const LightSample* uniform, Vec2 u, const Viewer& viewer, ShadingMode mode, LightContribution& c) {
-  const auto sample_at = [&](Vec3 p) { return uniform ? *uniform : sample_light(light, p, u); };
-  Reflection r;
-  switch (mode) {
-    case ShadingMode::phong:
-      r = evaluate_at(sp.position, sp.shading_normal, params, light, uniform, u, viewer, &c.at_hit);
-      break;
-    case ShadingMode::gouraud:
-      // The unshadowed model at each vertex (its position, normal and view direction), blended.
-      for (int i = 0; i < 3; ++i) {
-        const Reflection ri = evaluate_at(sp.vertex_position[i], sp.vertex_normal[i], params, light, uniform, u, viewer);
-        r.diffuse += sp.barycentric[i] * ri.diffuse;
-        r.specular += sp.barycentric[i] * ri.specular;
+// Where the shading mode evaluates the reflection model, per lane, for the whole packet: at the hit with the
+// shading normal (phong), at the centroid with the face normal (flat), or at the three vertices with their
+// normals, blended by the barycentrics (gouraud). Normals, views and material terms are filled once; each
+// light only changes to_light.
+struct EvaluationLanes {
+  int points = 1;
+  Vec3 position[3][kMaxLanes];
+  float weight[3][kMaxLanes];
+  ReflectionLanes in[3];
+};
+
+void prepare_evaluations(int lanes, const int32_t* active, const SurfacePoint* sp, const ReflectionParams* lane_params,
+                         const Viewer& viewer, ShadingMode mode, EvaluationLanes& ev) {
+  const ReflectionParams none{Color(0.0f), Color(0.0f), 0.0f};
+  ev.points = mode == ShadingMode::gouraud ? 3 : 1;
+  for (int e = 0; e < ev.points; ++e) {
+    ReflectionLanes& in = ev.in[e];
+    for (int lane = 0; lane < lanes; ++lane) {
+      Vec3 p(0.0f), n(0.0f);  // inactive lanes: zeros, which reflect nothing
+      float weight = 0.0f;
+      if (active[lane]) {
+        const SurfacePoint& s = sp[lane];
+        switch (mode) {
+          case ShadingMode::phong:
+            p = s.position, n = s.shading_normal, weight = 1.0f;
+            break;
+          case ShadingMode::flat:
+            p = (s.vertex_position[0] + s.vertex_position[1] + s.vertex_position[2]) / 3.0f;
+            n = s.geometric_normal, weight = 1.0f;
+            break;
+          case ShadingMode::gouraud:
+            // The unshadowed model at each vertex (its position, normal and view direction), blended.
+            p = s.vertex_position[e], n = s.vertex_normal[e], weight = s.barycentric[e];
+            break;
+        }
       }
-      c.at_hit = sample_at(sp.position);
-      break;
-    case ShadingMode::flat: {
-      const Vec3 centroid = (sp.vertex_position[0] + sp.vertex_position[1] + sp.vertex_position[2]) / 3.0f;
-      r = evaluate_at(centroid, sp.geometric_normal, params, light, uniform, u, viewer);
-      c.at_hit = sample_at(sp.position);
-      break;
+      const Vec3 to_viewer = active[lane] ? viewer.to_viewer(p) : Vec3(0.0f);
+      const ReflectionParams& params = active[lane] ? lane_params[lane] : none;
+      ev.position[e][lane] = p;
+      ev.weight[e][lane] = weight;
+      for (int c = 0; c < 3; ++c) {
+        in.normal[c][lane] = n[c];
+        in.to_viewer[c][lane] = to_viewer[c];
+        in.to_light[c][lane] = 0.0f;
+        in.kd[c][lane] = params.kd[c];
+        in.ks[c][lane] = params.ks[c];
+      }
+      in.shininess[lane] = params.shininess;
+      in.phong_lobe[lane] = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;
     }
   }
-  c.diffuse = r.diffuse;
-  c.specular = r.specular;
-  c.facing = glm::dot(mode_normal(sp, mode), c.at_hit.to_light) > 0.0f;
+}
+
+// One light's unshadowed contribution (sampled with u[lane]) for the active lanes, into c[lane]; `uniform`
+// (optional) is the light's sample when it is the same from every point (is_uniform).
+void illuminate_lanes(int lanes, const int32_t* active, const SurfacePoint* sp, EvaluationLanes& ev,
+                      LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
+                      ShadingMode mode, LightContribution* c) {
+  const auto sample_at = [&](Vec3 p, int lane) { return uniform ? *uniform : sample_light(light, p, u[lane]); };
+  ReflectionLanesResult result;
+  for (int e = 0; e < ev.points; ++e) {
+    Color radiance[kMaxLanes];
+    for (int lane = 0; lane < lanes; ++lane) {
+      if (!active[lane]) continue;
+      const LightSample sample = sample_at(ev.position[e][lane], lane);
+      for (int k = 0; k < 3; ++k) ev.in[e].to_light[k][lane] = sample.to_light[k];
+      radiance[lane] = sample.radiance;
+      if (mode == ShadingMode::phong) c[lane].at_hit = sample;  // evaluated at the hit itself
+    }
+    reflect_light_lanes(lanes, normalization, ev.in[e], result);
+    for (int lane = 0; lane < lanes; ++lane) {
+      if (!active[lane]) continue;
+      const Color diffuse = Color(result.diffuse[0][lane], result.diffuse[1][lane], result.diffuse[2][lane]) * radiance[lane];
+      const Color specular =
+          Color(result.specular[0][lane], result.specular[1][lane], result.specular[2][lane]) * radiance[lane];
+      if (ev.points == 1) {
+        c[lane].diffuse = diffuse, c[lane].specular = specular;
+      } else {
+        if (e == 0) c[lane].diffuse = c[lane].specular = Color(0.0f);
+        c[lane].diffuse += ev.weight[e][lane] * diffuse;
+        c[lane].specular += ev.weight[e][lane] * specular;
+      }
+    }
+  }
+  for (int lane = 0; lane < lanes; ++lane) {
+    if (!active[lane]) continue;
+    if (mode != ShadingMode::phong) c[lane].at_hit = sample_at(sp[lane].position, lane);
+    c[lane].facing = glm::dot(mode_normal(sp[lane], mode), c[lane].at_hit.to_light) > 0.0f;
+  }
 }
 
 }  // namespace
 
 void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
                 const Viewer& viewer, ShadingMode mode, LightContribution& c) {
-  illuminate_with(sp, params, light, nullptr, u, viewer, mode, c);
+  const int32_t active = -1;
+  EvaluationLanes ev;
+  prepare_evaluations(1, &active, &sp, &params, viewer, mode, ev);
+  illuminate_lanes(1, &active, &sp, ev, params.normalization, light, nullptr, &u, mode, &c);
 }
 
 int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }
@@ -187,6 +241,10 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   }
 
   // One light loop for every light type; one packet query per light and shadow sample.
+  EvaluationLanes evaluations;
+  if (!scene.lights.empty()) {
+    prepare_evaluations(W, batch.active.lanes, batch.surface, params, context.viewer, options.mode, evaluations);
+  }
   for (size_t l = 0; l < scene.lights.size(); ++l) {
     const Light& light = scene.lights[l];
     LightResult result[W];
@@ -204,12 +262,17 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         RayPacket<W> rays;
         LaneMask<W> traced;
         LightContribution c[W];
+        Vec2 u[W];
+        for (int lane = 0; lane < W; ++lane) {
+          if (!batch.active.lanes[lane]) continue;
+          u[lane] = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
+                                        batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
+        }
+        illuminate_lanes(W, batch.active.lanes, batch.surface, evaluations, options.normalization, light, uniform, u,
+                         options.mode, c);
         for (int lane = 0; lane < W; ++lane) {
           if (!batch.active.lanes[lane]) continue;
           const SurfacePoint& sp = batch.surface[lane];
-          const Vec2 u = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
-                                             batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
-          illuminate_with(sp, params[lane], light, uniform, u, context.viewer, options.mode, c[lane]);
           const bool contributes = !is_zero(c[lane].diffuse) || !is_zero(c[lane].specular);
           if (!trace || !c[lane].facing || !(contributes || context.trace_every_light)) continue;
           rays.set_ray(lane, shadow_ray(sp, c[lane].at_hit));

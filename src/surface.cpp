@@ -25,9 +25,6 @@ Vec2 interpolate_uv(const std::vector<Vec2>& uvs, const uint32_t v[3], Vec3 b) {
   return b.x * uvs[v[0]] + b.y * uvs[v[1]] + b.z * uvs[v[2]];
 }
 
-// Lanes of the widest packet (Embree's 16-wide).
-constexpr int kMaxLanes = 16;
-
 // safe_normalize() of the lanes' vectors (x, y, z), with the fallback (fx, fy, fz), in place, four lanes per
 // SSE instruction (SSE2 is part of x86-64). Square root and division are correctly rounded in either form,
 // so the lanes get exactly the bits of the scalar function.

@@ -5,6 +5,8 @@
 
 #include "phongrt/math.h"
 
+#include <cstdint>
+
 namespace phongrt {
 
 /// Which specular lobe: Phong's max(R·V, 0)^n or Blinn's max(N·H, 0)^n.
@@ -34,7 +36,40 @@ struct Reflection {
 
 /// Reflection of light arriving from `to_light` towards `to_viewer` at a surface with unit normal
 /// `normal` (all three unit vectors pointing away from the surface). Specular is 0 where N·L ≤ 0.
+/// The one-lane case of reflect_light_lanes.
 Reflection reflect_light(Vec3 normal, Vec3 to_light, Vec3 to_viewer, const ReflectionParams& params);
+
+/// The widest packet shaded at once (Embree's 16-wide packets).
+constexpr int kMaxLanes = 16;
+
+/// reflect_light's inputs for up to kMaxLanes evaluations, one array per component (structure of arrays),
+/// so that the lanes are evaluated side by side in SIMD registers.
+struct ReflectionLanes {
+  float normal[3][kMaxLanes], to_light[3][kMaxLanes], to_viewer[3][kMaxLanes];
+  float kd[3][kMaxLanes], ks[3][kMaxLanes];
+  float shininess[kMaxLanes];
+  int32_t phong_lobe[kMaxLanes];  ///< non-zero: the lane's model is Phong (see uses_phong_lobe)
+};
+
+/// Per lane: the diffuse and specular colours of reflect_light.
+struct ReflectionLanesResult {
+  float diffuse[3][kMaxLanes], specular[3][kMaxLanes];
+};
+
+/// True when `model` under `normalization` uses Phong's R·V lobe (three.js's Phong material is always Blinn's).
+inline bool uses_phong_lobe(ReflectionModel model, LobeNormalization normalization) {
+  return model == ReflectionModel::phong && normalization != LobeNormalization::three;
+}
+
+/// reflect_light for lanes [0, lanes) of `in` (lanes ≤ kMaxLanes), all with `normalization`: the one
+/// implementation of the models.
+void reflect_light_lanes(int lanes, LobeNormalization normalization, const ReflectionLanes& in,
+                         ReflectionLanesResult& out);
+
+/// x^n for x > 0 (0 for x ≤ 0, even for n = 0), as exp2(n·log2 x) with both factors by polynomials: within
+/// about 3·10⁻⁷·(1 + |n·log2 x|) relative of the exact power, 0 below 2⁻¹²⁶. Branch-free, so that the
+/// lanes of a loop vectorise; the lobes' power.
+float lobe_power(float x, float n);
 
 /// The ambient term ka·ia (ka·ia/π under the `three` normalisation, as three.js divides by π).
 Color ambient_reflection(Color ka, Color ambient_light, LobeNormalization normalization);
