@@ -144,5 +144,68 @@ TEST(Reflection, ThreeJsFresnelLimits) {
   EXPECT_NEAR(ambient_reflection(Color(1.0f), Color(0.5f), LobeNormalization::three).r, 0.5f / kPi, 1e-7f);
 }
 
+TEST(Reflection, LobePowerIsThePowerWithinItsStatedError) {
+  // The stated bound: 3e-7·(1 + |n·log2 x|) relative, against double-precision pow.
+  for (const double n : {0.0, 0.5, 1.0, 2.0, 7.3, 32.0, 128.0, 1000.0, 8192.0}) {
+    for (double x = 1.0; x > 1e-7; x *= 0.937) {
+      const double exact = std::pow(x, n);
+      if (exact < 1e-37) continue;  // below 2^-126 the power is 0 by design
+      const double got = lobe_power(static_cast<float>(x), static_cast<float>(n));
+      const double exact_of_float = std::pow(static_cast<double>(static_cast<float>(x)), n);
+      const double bound = 3e-7 * (1.0 + std::abs(n * std::log2(x)));
+      EXPECT_NEAR(got / exact_of_float, 1.0, bound) << "x = " << x << ", n = " << n;
+    }
+  }
+  EXPECT_EQ(lobe_power(1.0f, 8192.0f), 1.0f);  // exactly: a highlight's peak stays ks
+  EXPECT_EQ(lobe_power(0.3f, 0.0f), 1.0f);
+  EXPECT_EQ(lobe_power(0.0f, 0.0f), 0.0f);  // a lobe facing away is 0 even for n = 0
+  EXPECT_EQ(lobe_power(-0.5f, 2.0f), 0.0f);
+  EXPECT_EQ(lobe_power(std::nanf(""), 2.0f), 0.0f);
+  EXPECT_EQ(lobe_power(1e-30f, 8192.0f), 0.0f);
+  const float subnormal = 1e-40f;
+  EXPECT_NEAR(lobe_power(subnormal, 0.5f) / std::sqrt(static_cast<double>(subnormal)), 1.0,
+              3e-7 * (1.0 + 0.5 * 133.0));  // the bound, with |log2 x| = 133
+}
+
+TEST(Reflection, EveryLaneOfAPacketIsEvaluatedAsAlone) {
+  // 16 lanes of different geometry, materials and lobes in one call give each lane's own reflect_light.
+  for (const LobeNormalization normalization :
+       {LobeNormalization::classic, LobeNormalization::normalized, LobeNormalization::three}) {
+    ReflectionLanes in;
+    ReflectionParams params[kMaxLanes];
+    Vec3 n[kMaxLanes], l[kMaxLanes], v[kMaxLanes];
+    for (int i = 0; i < kMaxLanes; ++i) {
+      const float a = 0.37f * static_cast<float>(i);
+      n[i] = glm::normalize(Vec3(std::sin(a), 1.0f, std::cos(2.0f * a)));
+      l[i] = glm::normalize(Vec3(std::cos(a), 0.5f + 0.1f * static_cast<float>(i % 5) - 0.3f, std::sin(3.0f * a)));
+      v[i] = glm::normalize(Vec3(0.2f, 1.0f, std::sin(a)));
+      params[i].kd = Color(0.1f * static_cast<float>(i % 7), 0.5f, 0.9f);
+      params[i].ks = Color(0.04f, 0.3f + 0.02f * static_cast<float>(i), 1.0f);
+      params[i].shininess = 1.0f + 10.0f * static_cast<float>(i);
+      params[i].model = i % 2 ? ReflectionModel::phong : ReflectionModel::blinn_phong;
+      params[i].normalization = normalization;
+      for (int c = 0; c < 3; ++c) {
+        in.normal[c][i] = n[i][c], in.to_light[c][i] = l[i][c], in.to_viewer[c][i] = v[i][c];
+        in.kd[c][i] = params[i].kd[c], in.ks[c][i] = params[i].ks[c];
+      }
+      in.shininess[i] = params[i].shininess;
+      in.phong_lobe[i] = uses_phong_lobe(params[i].model, normalization) ? 1 : 0;
+    }
+    ReflectionLanesResult out;
+    reflect_light_lanes(kMaxLanes, normalization, in, out);
+    int lit = 0;
+    for (int i = 0; i < kMaxLanes; ++i) {
+      const Reflection alone = reflect_light(n[i], l[i], v[i], params[i]);
+      lit += alone.diffuse.g > 0.0f ? 1 : 0;
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(out.diffuse[c][i], alone.diffuse[c], 1e-6f * std::abs(alone.diffuse[c])) << "lane " << i;
+        EXPECT_NEAR(out.specular[c][i], alone.specular[c], 1e-6f * std::abs(alone.specular[c])) << "lane " << i;
+      }
+    }
+    EXPECT_GT(lit, 4);  // the lanes cover lit and unlit cases
+    EXPECT_LT(lit, kMaxLanes);
+  }
+}
+
 }  // namespace
 }  // namespace phongrt
