@@ -314,6 +314,28 @@ uint32_t Accel::instance_of(uint32_t geom_id, uint32_t inst_id) const {
   return top_id < impl_->instance_by_geom.size() ? impl_->instance_by_geom[top_id] : kNoId;
 }
 
+namespace {
+
+template <int W>
+void map_instances(const RayPacket<W>& packet, const LaneMask<W>& active, const std::vector<uint32_t>& instance_by_geom,
+                   uint32_t* instance) {
+  for (int lane = 0; lane < W; ++lane) {
+    const uint32_t top_id = packet.inst_id[lane] != RTC_INVALID_GEOMETRY_ID ? packet.inst_id[lane] : packet.geom_id[lane];
+    const bool hit = active.lanes[lane] && packet.geom_id[lane] != RTC_INVALID_GEOMETRY_ID;
+    instance[lane] = hit && top_id < instance_by_geom.size() ? instance_by_geom[top_id] : kNoId;
+  }
+}
+
+}  // namespace
+
+void Accel::instances_of(const RayPacket<16>& packet, const LaneMask<16>& active, uint32_t* instance) const {
+  map_instances(packet, active, impl_->instance_by_geom, instance);
+}
+
+void Accel::instances_of(const RayPacket<8>& packet, const LaneMask<8>& active, uint32_t* instance) const {
+  map_instances(packet, active, impl_->instance_by_geom, instance);
+}
+
 double Accel::build_seconds() const { return impl_->build_seconds; }
 
 int64_t Accel::memory_bytes() const { return impl_->memory.load(std::memory_order_relaxed); }

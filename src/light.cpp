@@ -137,6 +137,17 @@ LightSample sample_light(const Light& light, Vec3 point, Vec2 u) {
   return std::visit(Sampler{light, point, u}, light.shape);
 }
 
+void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
+                        LightSample* out) {
+  std::visit(
+      [&](const auto& shape) {
+        for (int lane = 0; lane < lanes; ++lane) {
+          if (active[lane]) out[lane] = Sampler{light, point[lane], u[lane]}(shape);
+        }
+      },
+      light.shape);
+}
+
 bool is_area_light(const Light& light) {
   if (const auto* p = std::get_if<PointLight>(&light.shape)) return p->radius > 0.0f;
   if (const auto* d = std::get_if<DirectionalLight>(&light.shape)) return d->angular_diameter_radians > 0.0f;

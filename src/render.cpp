@@ -157,12 +157,13 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
           }
         } else {
           job.accel->intersect(packet, active, true);
+          uint32_t instance[W];
+          job.accel->instances_of(packet, active, instance);
           for (int lane = 0; lane < W; ++lane) {
             if (!active.lanes[lane]) continue;
             ++scratch.primary_rays;
-            if (!packet.hit(lane)) continue;
-            hit[lane] = {job.accel->instance_of(packet.geom_id[lane], packet.inst_id[lane]), packet.prim_id[lane],
-                         packet.u[lane], packet.v[lane], packet.tfar[lane]};
+            if (instance[lane] == kNoId) continue;
+            hit[lane] = {instance[lane], packet.prim_id[lane], packet.u[lane], packet.v[lane], packet.tfar[lane]};
           }
         }
         const auto sample_index = [&](int lane) {

@@ -105,23 +105,25 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfacePoint* s
 void illuminate_lanes(int lanes, const int32_t* active, const SurfacePoint* sp, EvaluationLanes& ev,
                       LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
                       ShadingMode mode, LightContribution* c) {
-  const auto sample_at = [&](Vec3 p, int lane) { return uniform ? *uniform : sample_light(light, p, u[lane]); };
+  // The light as seen from each lane's point `p`, into sample[lane].
+  const auto sample_at = [&](const Vec3* p, LightSample* sample) {
+    if (!uniform) return sample_light_lanes(light, lanes, active, p, u, sample);
+    for (int lane = 0; lane < lanes; ++lane) sample[lane] = *uniform;
+  };
   ReflectionLanesResult result;
+  LightSample sample[kMaxLanes];
   for (int e = 0; e < ev.points; ++e) {
-    Color radiance[kMaxLanes];
+    sample_at(ev.position[e], sample);
     for (int lane = 0; lane < lanes; ++lane) {
-      if (!active[lane]) continue;
-      const LightSample sample = sample_at(ev.position[e][lane], lane);
-      for (int k = 0; k < 3; ++k) ev.in[e].to_light[k][lane] = sample.to_light[k];
-      radiance[lane] = sample.radiance;
-      if (mode == ShadingMode::phong) c[lane].at_hit = sample;  // evaluated at the hit itself
+      for (int k = 0; k < 3; ++k) ev.in[e].to_light[k][lane] = active[lane] ? sample[lane].to_light[k] : 0.0f;
+      if (mode == ShadingMode::phong && active[lane]) c[lane].at_hit = sample[lane];  // evaluated at the hit itself
     }
     reflect_light_lanes(lanes, normalization, ev.in[e], result);
     for (int lane = 0; lane < lanes; ++lane) {
       if (!active[lane]) continue;
-      const Color diffuse = Color(result.diffuse[0][lane], result.diffuse[1][lane], result.diffuse[2][lane]) * radiance[lane];
-      const Color specular =
-          Color(result.specular[0][lane], result.specular[1][lane], result.specular[2][lane]) * radiance[lane];
+      const Color radiance = sample[lane].radiance;
+      const Color diffuse = Color(result.diffuse[0][lane], result.diffuse[1][lane], result.diffuse[2][lane]) * radiance;
+      const Color specular = Color(result.specular[0][lane], result.specular[1][lane], result.specular[2][lane]) * radiance;
       if (ev.points == 1) {
         c[lane].diffuse = diffuse, c[lane].specular = specular;
       } else {
@@ -131,9 +133,14 @@ void illuminate_lanes(int lanes, const int32_t* active, const SurfacePoint* sp, 
       }
     }
   }
+  if (mode != ShadingMode::phong) {  // the light as seen from the hit itself
+    Vec3 position[kMaxLanes];
+    for (int lane = 0; lane < lanes; ++lane) position[lane] = active[lane] ? sp[lane].position : Vec3(0.0f);
+    sample_at(position, sample);
+    for (int lane = 0; lane < lanes; ++lane) c[lane].at_hit = sample[lane];
+  }
   for (int lane = 0; lane < lanes; ++lane) {
     if (!active[lane]) continue;
-    if (mode != ShadingMode::phong) c[lane].at_hit = sample_at(sp[lane].position, lane);
     c[lane].facing = glm::dot(mode_normal(sp[lane], mode), c[lane].at_hit.to_light) > 0.0f;
   }
 }

@@ -102,6 +102,9 @@ class Accel {
 
   /// Maps a lane's Embree ids to the scene's instance index.
   uint32_t instance_of(uint32_t geom_id, uint32_t inst_id) const;
+  /// instance_of for every lane of a queried packet: kNoId where the lane was inactive or hit nothing.
+  void instances_of(const RayPacket<16>& packet, const LaneMask<16>& active, uint32_t* instance) const;
+  void instances_of(const RayPacket<8>& packet, const LaneMask<8>& active, uint32_t* instance) const;
 
   double build_seconds() const;
   /// Bytes Embree holds (BVH and its vertex copies), as its memory monitor reported.

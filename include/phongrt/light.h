@@ -4,6 +4,7 @@
 
 #include "phongrt/math.h"
 
+#include <cstdint>
 #include <string>
 #include <variant>
 
@@ -83,6 +84,11 @@ struct LightSample {
 /// lights without extent ignore it. Area lights act as point lights at the sampled point, carrying
 /// the light's full intensity (so averaging the samples keeps the light's brightness).
 LightSample sample_light(const Light& light, Vec3 point, Vec2 u);
+
+/// sample_light for the lanes [0, lanes) of a packet whose `active` entry is non-zero, into out[lane]: the
+/// light's type is dispatched once for the packet rather than once per lane.
+void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
+                        LightSample* out);
 
 /// True when the light has an extent and so needs several shadow samples for soft shadows.
 bool is_area_light(const Light& light);
