@@ -70,7 +70,9 @@ target_compile_definitions(phongrt_lib PRIVATE PHONGRT_VERSION="${PROJECT_VERSIO
 # The shading lane loops (reflect_light_lanes) vectorise: the library never reads errno nor traps on float
 # exceptions, so sqrt needs no errno path and selects may compute both arms; `omp simd` marks the loops
 # (no OpenMP runtime). None of these changes a result.
-target_compile_options(phongrt_lib PRIVATE -fno-math-errno -fno-trapping-math -fopenmp-simd)
+# (clang with sanitizers cannot vectorise them and would warn that the hint failed.)
+target_compile_options(phongrt_lib PRIVATE -fno-math-errno -fno-trapping-math -fopenmp-simd
+                                           $<$<CXX_COMPILER_ID:Clang>:-Wno-pass-failed>)
 target_link_libraries(phongrt_lib
   PUBLIC glm::glm
   PRIVATE phongrt_warnings embree TBB::tbb PkgConfig::OpenImageIO PkgConfig::OpenEXR
