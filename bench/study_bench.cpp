@@ -53,6 +53,7 @@ struct Settings {
   int shadow_samples = 16;
   bool all_aovs = true;
   bool writing = false;
+  std::string only;  // run one side only (for profiling): renders, renders_lean, study_frames, study_map
 };
 
 Scene load(const std::string& name) {
@@ -119,6 +120,8 @@ int run(const Settings& s) {
     // Rotate which side goes first, so a slow phase of the shared machine does not fall on one side only.
     for (int k = 0; k < count_; ++k) {
       const Side side = static_cast<Side>((k + rep) % count_);
+      static const char* const side_names[] = {"renders", "renders_lean", "study_frames", "study_map"};
+      if (!s.only.empty() && s.only != side_names[side]) continue;
       const auto start = Clock::now();
       const double cpu_start = cpu_seconds();
       Film film;  // reused across one side's frames, as a study reuses its own
@@ -210,6 +213,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("!--visibility-only", s.all_aovs, "Only the beauty and the sun's visibility (no other AOVs)");
   app.add_flag("--writing", s.writing, "Also measure with each frame's EXR written");
+  app.add_option("--only", s.only, "Run one side only, for a profiler: renders, renders_lean, study_frames or study_map");
   app.add_flag("--smoke", smoke, "Tiny run (for the test suite)");
   CLI11_PARSE(app, argc, argv);
   if (smoke) {

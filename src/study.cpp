@@ -318,23 +318,246 @@ StudyFingerprint study_fingerprint(const Scene& scene, const std::string& scene_
   return fingerprint;
 }
 
+SunShadowStart sun_shadow_start(const SurfacePoint& sp, ShadingMode mode) {
+  // shadow_ray_origin() (surface.cpp) with the light's side left open: the lift, its guard and the offset's
+  // length do not depend on the light.
+  SunShadowStart start;
+  start.lifted = sp.position;
+  if (sp.shading_normal != sp.geometric_normal) {
+    Vec3 lifted(0.0f);
+    for (int i = 0; i < 3; ++i) {
+      const Vec3 n = sp.vertex_normal[i];
+      const float below = std::min(0.0f, glm::dot(sp.position - sp.vertex_position[i], n));
+      lifted += sp.barycentric[i] * (sp.position - below * n);
+    }
+    if (glm::dot(lifted - sp.position, sp.geometric_normal) > 0.0f) start.lifted = lifted;
+  }
+  start.offset = shadow_offset(sp) * sp.geometric_normal;
+  start.geometric_normal = sp.geometric_normal;
+  start.facing_normal = mode_normal(sp, mode);
+  return start;
+}
+
+Ray sun_shadow_ray(const SunShadowStart& start, Vec3 to_light) {
+  // shadow_ray_origin adds (±offset)·Ng: negating a product is exact, so adding or subtracting the stored
+  // product gives its bits; a distant light's ray has no end.
+  Ray ray;
+  ray.origin = glm::dot(start.geometric_normal, to_light) >= 0.0f ? start.lifted + start.offset
+                                                                  : start.lifted - start.offset;
+  ray.direction = to_light;
+  ray.tfar = kInfinity;
+  return ray;
+}
+
 namespace {
 
-// One frame's sunlit shadow samples per pixel, added to `sunlit`, for cached hits with surface records: the
-// sun's sample points, facing test and shadow rays exactly as shade_packet has them (shadow_sample_point,
-// sample_light, mode_normal, shadow_ray), and nothing else: no material, no reflection model, no film.
+// Frames visit pixels in blocks of 4×4, as the render loop's packets do: nearby origins share more of the
+// BVH's nodes (measured 8-15% faster than runs of 16 pixels along a row). A band, one row of blocks, is one
+// task, so each pixel's tally and film pixels are written by one thread.
+constexpr int kBlock = 4;
+
+int band_count(int height) { return (height + kBlock - 1) / kBlock; }
+
+// Calls block(x0, y0, x1, y1) for the blocks of band `band`, left to right.
+template <typename F>
+void for_each_block(int band, int width, int height, F&& block) {
+  const int y0 = band * kBlock, y1 = std::min(y0 + kBlock, height);
+  for (int x0 = 0; x0 < width; x0 += kBlock) block(x0, y0, std::min(x0 + kBlock, width), y1);
+}
+
+// What a frame reads of a cached sample that hit a surface, in visiting order: band, block, pixel (row by
+// row), pixel sample.
+struct CachedSample {
+  SunShadowStart start;
+  uint32_t pixel = 0;   // y · width + x
+  uint32_t sample = 0;  // the pixel sample s
+};
+
+// The frame-independent part of a study's frames, computed once after the primary hits.
+struct SunCache {
+  std::vector<CachedSample> samples;
+  std::vector<size_t> band_begin;  // band b's samples: [band_begin[b], band_begin[b + 1])
+  // Only for frames re-shaded for the sun alone. A material sample as shade_packet evaluates it (untextured
+  // materials share one entry each, as the same at every uv), per cached sample its entry and position (all
+  // that Phong shading's illuminate() reads of a hit besides the shading normal, which is start's
+  // facing_normal), per pixel sample whether it hit a surface, and what each of the scene's own lights (1, 2,
+  // ...) adds to a cached sample's colour, [sample · own_lights + l − 1].
+  struct Constants {
+    ReflectionParams params;
+    Color ka{0.0f}, emission{0.0f};
+  };
+  std::vector<Constants> constants;
+  std::vector<uint32_t> constants_of;
+  std::vector<Vec3> position;
+  std::vector<uint8_t> covered;
+  std::vector<Color> own_light_colour;
+  size_t own_lights = 0;
+  std::vector<uint8_t> own_enabled;  // a light switched off adds nothing to the colour, not even a zero
+};
+
+// Bytes the cache takes per pixel sample (an upper bound), without (map only) or with the shading constants.
+size_t cache_bytes_per_sample(bool shading, size_t own_lights) {
+  return sizeof(CachedSample) + (shading ? sizeof(SunCache::Constants) + sizeof(uint32_t) + sizeof(Vec3) + 1 +
+                                               own_lights * sizeof(Color)
+                                         : 0);
+}
+
+// The cached samples' shadow-ray starts, from the hits' surface records.
+void cache_samples(const PrimaryHits& hits, ShadingMode mode, tbb::task_arena& arena, SunCache& cache) {
+  const int bands = band_count(hits.height);
+  const size_t spp = static_cast<size_t>(hits.spp);
+  const auto covered = [&](size_t pixel, size_t s) { return hits.hits[pixel * spp + s].instance != kNoId; };
+  // Count each band's samples, then fill the bands in parallel.
+  cache.band_begin.assign(static_cast<size_t>(bands) + 1, 0);
+  for (size_t pixel = 0; pixel < hits.hits.size() / spp; ++pixel) {
+    const size_t band = pixel / static_cast<size_t>(hits.width) / kBlock;
+    for (size_t s = 0; s < spp; ++s) cache.band_begin[band + 1] += covered(pixel, s) ? 1 : 0;
+  }
+  for (size_t b = 0; b < static_cast<size_t>(bands); ++b) cache.band_begin[b + 1] += cache.band_begin[b];
+  cache.samples.resize(cache.band_begin.back());
+  arena.execute([&] {
+    tbb::parallel_for(0, bands, [&](int band) {
+      size_t next = cache.band_begin[static_cast<size_t>(band)];
+      for_each_block(band, hits.width, hits.height, [&](int x0, int y0, int x1, int y1) {
+        for (int y = y0; y < y1; ++y) {
+          for (int x = x0; x < x1; ++x) {
+            const size_t pixel = static_cast<size_t>(y) * hits.width + x;
+            for (size_t s = 0; s < spp; ++s) {
+              if (!covered(pixel, s)) continue;
+              cache.samples[next++] = {sun_shadow_start(hits.surfaces[pixel * spp + s], mode),
+                                       static_cast<uint32_t>(pixel), static_cast<uint32_t>(s)};
+            }
+          }
+        }
+      });
+    });
+  });
+}
+
+// The shading constants of the cached samples: materials as shade_packet evaluates them, and the colours
+// of the scene's own lights (scene.lights[1..]), from shade_packet itself with the sun (light 0) switched off.
 template <int W>
-void add_sunlit_samples(const Scene& scene, const Accel& accel, const PrimaryHits& hits, const RenderOptions& render,
-                        std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
-  const Light& sun = scene.lights[0];
+void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, const RenderOptions& render,
+                   const Viewer& viewer, tbb::task_arena& arena, SunCache& cache, uint64_t& shadow_rays) {
+  const size_t n = cache.samples.size(), lights = scene.lights.size();
+  const auto sample_surface = [&](size_t c) -> const SurfacePoint& {
+    const CachedSample& cs = cache.samples[c];
+    return hits.surfaces[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample];
+  };
+  cache.covered.resize(hits.hits.size());
+  for (size_t i = 0; i < hits.hits.size(); ++i) cache.covered[i] = hits.hits[i].instance != kNoId ? 1 : 0;
+
+  // Materials: one entry per untextured material, then one per textured sample (counted per band first).
+  const auto evaluate = [&](const Material& material, const Vec2 uv[2]) {
+    SunCache::Constants k;
+    const MaterialSample m = evaluate_material(material, scene.textures, uv);
+    reflection_params(material, m, render.shading, k.params);
+    k.ka = m.ka;
+    k.emission = m.emission;
+    return k;
+  };
+  std::vector<uint32_t> uniform_entry(scene.materials.size(), 0);
+  cache.constants.clear();
+  for (size_t m = 0; m < scene.materials.size(); ++m) {
+    if (!is_uniform(scene.materials[m])) continue;
+    const Vec2 uv[2] = {Vec2(0.0f), Vec2(0.0f)};
+    uniform_entry[m] = static_cast<uint32_t>(cache.constants.size());
+    cache.constants.push_back(evaluate(scene.materials[m], uv));
+  }
+  const size_t bands = cache.band_begin.size() - 1;
+  std::vector<size_t> textured_begin(bands + 1, 0);
+  for (size_t b = 0; b < bands; ++b) {
+    size_t textured = 0;
+    for (size_t c = cache.band_begin[b]; c < cache.band_begin[b + 1]; ++c) {
+      textured += is_uniform(scene.materials[sample_surface(c).material]) ? 0 : 1;
+    }
+    textured_begin[b + 1] = textured_begin[b] + textured;
+  }
+  const size_t first_textured = cache.constants.size();
+  cache.constants.resize(first_textured + textured_begin.back());
+  cache.constants_of.resize(n);
+  cache.position.resize(n);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), bands, [&](size_t b) {
+      size_t next = first_textured + textured_begin[b];
+      for (size_t c = cache.band_begin[b]; c < cache.band_begin[b + 1]; ++c) {
+        const SurfacePoint& sp = sample_surface(c);
+        const Material& material = scene.materials[sp.material];
+        cache.position[c] = sp.position;
+        if (is_uniform(material)) {
+          cache.constants_of[c] = uniform_entry[sp.material];
+          continue;
+        }
+        cache.constants[next] = evaluate(material, sp.uv);
+        cache.constants_of[c] = static_cast<uint32_t>(next++);
+      }
+    });
+  });
+
+  // The scene's own lights, as the render shades them.
+  cache.own_lights = lights - 1;
+  cache.own_light_colour.assign(n * cache.own_lights, Color(0.0f));
+  cache.own_enabled.resize(cache.own_lights);
+  for (size_t l = 1; l < lights; ++l) cache.own_enabled[l - 1] = scene.lights[l].enabled ? 1 : 0;
+  if (!cache.own_lights) return;
+  const Light sun = scene.lights[0];
+  scene.lights[0].enabled = false;  // restored below (and run_study sets the sun of every frame anyway)
+  ShadingContext context;
+  context.scene = &scene;
+  context.accel = &accel;
+  context.viewer = viewer;
+  context.options = render.shading;
+  context.seed = render.seed;
+  context.trace_every_light = true;  // the film has light.visibility layers, so the render traces them so
+  std::atomic<uint64_t> traced{0};
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& range) {
+      std::vector<LightResult> results(lights * W);
+      ShadingBatch<W> batch;
+      ShadedBatch<W> shaded;
+      shaded.lights = results.data();
+      uint64_t rays = 0;
+      for (size_t c0 = range.begin(); c0 < range.end(); c0 += W) {
+        const int lanes = static_cast<int>(std::min<size_t>(W, range.end() - c0));
+        batch.active = {};
+        for (int lane = 0; lane < lanes; ++lane) {
+          const CachedSample& cs = cache.samples[c0 + lane];
+          batch.active.lanes[lane] = -1;
+          batch.surface[lane] = sample_surface(c0 + lane);
+          batch.pixel_x[lane] = cs.pixel % static_cast<uint32_t>(hits.width);
+          batch.pixel_y[lane] = cs.pixel / static_cast<uint32_t>(hits.width);
+          batch.sample_index[lane] = cs.sample;
+        }
+        shade_packet(context, batch, shaded, rays);
+        for (int lane = 0; lane < lanes; ++lane) {
+          for (size_t l = 1; l < lights; ++l) {
+            const LightResult& r = results[l * W + lane];
+            cache.own_light_colour[(c0 + lane) * cache.own_lights + l - 1] = r.diffuse + r.specular;
+          }
+        }
+      }
+      traced += rays;
+    });
+  });
+  scene.lights[0] = sun;
+  shadow_rays += traced.load();
+}
+
+// One frame's sunlit shadow samples per pixel, added to `sunlit`: the sun's sample points, facing test and
+// shadow rays exactly as shade_packet has them (shadow_sample_point, sample_light, mode_normal, shadow_ray:
+// sun_shadow_ray is its bits), and nothing else: no material, no reflection model, no film.
+template <int W>
+void add_sunlit_samples(const SunCache& cache, const Light& sun, const Accel& accel, int width, uint32_t seed,
+                        int bands, tbb::task_arena& arena, std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
   const int rays = shadow_ray_count(sun);
-  const int spp = hits.spp;
-  const ShadingMode mode = render.shading.mode;
+  const bool soft = is_area_light(sun);
+  // A distant light's sample does not depend on the point; without a disc, not on the sample point either.
+  const Vec3 hard_to_light = sample_light(sun, Vec3(0.0f), Vec2(0.5f)).to_light;
   std::atomic<uint64_t> traced_total{0};
-  const auto rows = [&](const tbb::blocked_range<int>& range) {
+  const auto band_rays = [&](int band) {
     RayPacket<W> packet;
     LaneMask<W> active;
-    size_t pixel_of[W];
+    uint32_t pixel_of[W];
     int lanes = 0;
     uint64_t traced = 0;
     const auto flush = [&] {
@@ -344,40 +567,177 @@ void add_sunlit_samples(const Scene& scene, const Accel& accel, const PrimaryHit
       active = {};
       lanes = 0;
     };
-    // One pixel's samples and their shadow rays into the packet, traced whenever it is full.
-    const auto add_pixel = [&](int x, int y) {
-      const size_t pixel = static_cast<size_t>(y) * hits.width + x;
-      for (int s = 0; s < spp; ++s) {
-        const size_t i = pixel * spp + s;
-        if (hits.hits[i].instance == kNoId) continue;
-        const SurfacePoint& sp = hits.surfaces[i];
-        for (int j = 0; j < rays; ++j) {
-          const Vec2 u = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
-                                             static_cast<uint32_t>(s), j, 0, render.seed);
-          const LightSample ls = sample_light(sun, sp.position, u);
-          if (!(glm::dot(mode_normal(sp, mode), ls.to_light) > 0.0f)) continue;  // facing away: its own shadow
-          packet.set_ray(lanes, shadow_ray(sp, ls));
-          active.lanes[lanes] = -1;
-          pixel_of[lanes] = pixel;
-          if (++lanes == W) flush();
+    const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
+    for (size_t c = cache.band_begin[static_cast<size_t>(band)]; c < end; ++c) {
+      const CachedSample& cs = cache.samples[c];
+      for (int j = 0; j < rays; ++j) {
+        Vec3 to_light = hard_to_light;
+        if (soft) {
+          const Vec2 u = shadow_sample_point(sun, rays, cs.pixel % static_cast<uint32_t>(width),
+                                             cs.pixel / static_cast<uint32_t>(width), cs.sample, j, 0, seed);
+          to_light = sample_light(sun, Vec3(0.0f), u).to_light;
         }
-      }
-    };
-    // Blocks of 4×4 pixels, as the render loop's packets: nearby origins share more of the BVH's nodes
-    // (measured 8-15% faster than runs of 16 pixels along a row).
-    for (int y0 = range.begin() * 4; y0 < std::min(range.end() * 4, hits.height); y0 += 4) {
-      for (int x0 = 0; x0 < hits.width; x0 += 4) {
-        for (int y = y0; y < std::min(y0 + 4, hits.height); ++y) {
-          for (int x = x0; x < std::min(x0 + 4, hits.width); ++x) add_pixel(x, y);
-        }
+        if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) continue;  // facing away: its own shadow
+        packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));
+        active.lanes[lanes] = -1;
+        pixel_of[lanes] = cs.pixel;
+        if (++lanes == W) flush();
       }
     }
     if (lanes) flush();
     traced_total += traced;
   };
-  // Rows of blocks are whole tasks, so each pixel's tally is written by one thread.
-  tbb::task_arena arena(render.threads > 0 ? render.threads : tbb::task_arena::automatic);
-  arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, (hits.height + 3) / 4, 1), rows); });
+  arena.execute([&] { tbb::parallel_for(0, bands, band_rays); });
+  shadow_rays += traced_total.load();
+}
+
+// One frame re-shaded for the sun alone into `film`, whose other layers (surface data, albedo, emission, the
+// scene's own lights) a full render of the same hits already holds: beauty, ambient and the sun's layers,
+// summed and averaged exactly as render_hits does (the colour: ambient + emission, then each light in turn;
+// the pixel's samples in order, times 1/spp), from the sun's illuminate() and shadow rays and the cache. The
+// sun's sunlit samples are added to `sunlit` as they are counted. `hits` must hold surface records unless the
+// mode is Phong.
+template <int W>
+void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const Accel& accel,
+                     const RenderOptions& render, const Viewer& viewer, Color background, Color ambient_light,
+                     int bands, tbb::task_arena& arena, Film& film, std::vector<uint32_t>& sunlit,
+                     uint64_t& shadow_rays) {
+  const int rays = shadow_ray_count(sun);
+  const int spp = hits.spp;
+  const size_t own = cache.own_lights;
+  const ShadingMode mode = render.shading.mode;
+  const bool phong = mode == ShadingMode::phong;
+  const float pixel_weight = 1.0f / static_cast<float>(spp), ray_weight = 1.0f / static_cast<float>(rays);
+  const bool has_ambient = film.aovs.has(Aov::ambient), has_diffuse = film.aovs.has(Aov::light_diffuse);
+  const bool has_specular = film.aovs.has(Aov::light_specular), has_visibility = film.aovs.has(Aov::light_visibility);
+  // This frame's ambient and unlit colour of each material entry, as shade_packet forms them.
+  std::vector<Color> ambient_of(cache.constants.size()), unlit_of(cache.constants.size());
+  for (size_t k = 0; k < cache.constants.size(); ++k) {
+    ambient_of[k] = ambient_reflection(cache.constants[k].ka, ambient_light, render.shading.normalization);
+    unlit_of[k] = ambient_of[k] + cache.constants[k].emission;
+  }
+  // A distant light's sample does not depend on the point; without a disc, not on the sample point either.
+  const bool soft = is_area_light(sun);
+  const Vec3 hard_to_light = sample_light(sun, Vec3(0.0f), Vec2(0.5f)).to_light;
+  std::atomic<uint64_t> traced_total{0};
+  const auto band_pixels = [&](int band) {
+    // One block's sun shadow samples, in order: covered pixel samples, then shadow rays j. Only those that
+    // reach the sun are shaded: shade_packet adds nothing of the others.
+    struct ShadowSample {
+      Vec2 u{0.5f};
+      bool visible = false;
+    };
+    std::vector<ShadowSample> shadow(static_cast<size_t>(kBlock * kBlock * spp * rays));
+    RayPacket<W> packet;
+    LaneMask<W> active;
+    uint32_t shadow_of[W];
+    int lanes = 0;
+    uint64_t traced = 0;
+    const auto flush = [&] {
+      accel.occluded(packet, active);
+      for (int lane = 0; lane < lanes; ++lane) shadow[shadow_of[lane]].visible = !packet.occluded(lane);
+      traced += static_cast<uint64_t>(lanes);
+      active = {};
+      lanes = 0;
+    };
+    SurfacePoint at;  // Phong: the hit's position and shading normal, all illuminate() reads of it in this mode
+    size_t next = cache.band_begin[static_cast<size_t>(band)];
+    for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
+      // The sun's shadow rays, with the facing test and the rays of shade_packet.
+      const size_t first = next;
+      if (sun.enabled) {
+        uint32_t e = 0;
+        for (int y = y0; y < y1; ++y) {
+          for (int x = x0; x < x1; ++x) {
+            const size_t pixel = film.index(x, y);
+            for (int s = 0; s < spp; ++s) {
+              if (!cache.covered[pixel * spp + s]) continue;
+              const CachedSample& cs = cache.samples[next++];
+              for (int j = 0; j < rays; ++j, ++e) {
+                ShadowSample& ss = shadow[e];
+                ss.visible = false;
+                Vec3 to_light = hard_to_light;
+                if (soft) {
+                  ss.u = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
+                                             static_cast<uint32_t>(s), j, 0, render.seed);
+                  to_light = sample_light(sun, Vec3(0.0f), ss.u).to_light;
+                }
+                if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) continue;  // facing away: no ray
+                packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));
+                active.lanes[lanes] = -1;
+                shadow_of[lanes] = e;
+                if (++lanes == W) flush();
+              }
+            }
+          }
+        }
+        if (lanes) flush();
+      }
+      // The sun's light where it arrives, the pixels' sums, into the film.
+      next = first;
+      size_t e = 0;
+      for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) {
+          const size_t pixel = film.index(x, y);
+          Vec4 beauty(0.0f);
+          Color ambient(0.0f), diffuse(0.0f), specular(0.0f);
+          float visibility = 0.0f;
+          uint32_t lit = 0;
+          for (int s = 0; s < spp; ++s) {
+            const size_t i = pixel * spp + s;
+            if (!cache.covered[i]) {
+              beauty += Vec4(background, 0.0f);
+              continue;
+            }
+            const uint32_t k = cache.constants_of[next];
+            Color colour = unlit_of[k];
+            Color sun_diffuse(0.0f), sun_specular(0.0f);
+            float sun_visibility = 0.0f;
+            if (sun.enabled) {
+              for (int j = 0; j < rays; ++j, ++e) {
+                if (!shadow[e].visible) continue;
+                const CachedSample& cs = cache.samples[next];
+                if (phong) {
+                  at.position = cache.position[next];
+                  at.shading_normal = cs.start.facing_normal;
+                  at.geometric_normal = cs.start.geometric_normal;
+                }
+                LightContribution c;
+                illuminate(phong ? at : hits.surfaces[i], cache.constants[k].params, sun, shadow[e].u, viewer, mode, c);
+                sun_diffuse += c.diffuse;
+                sun_specular += c.specular;
+                sun_visibility += 1.0f;
+                ++lit;
+              }
+              if (rays > 1) {  // as shade_packet: × 1 is skipped
+                sun_diffuse *= ray_weight;
+                sun_specular *= ray_weight;
+                sun_visibility *= ray_weight;
+              }
+              colour += sun_diffuse + sun_specular;
+            }
+            for (size_t l = 0; l < own; ++l) {
+              if (cache.own_enabled[l]) colour += cache.own_light_colour[next * own + l];
+            }
+            beauty += Vec4(colour, 1.0f);
+            ambient += ambient_of[k];
+            diffuse += sun_diffuse;
+            specular += sun_specular;
+            visibility += sun_visibility;
+            ++next;
+          }
+          film.beauty[pixel] = beauty * pixel_weight;
+          if (has_ambient) film.ambient[pixel] = ambient * pixel_weight;
+          if (has_diffuse) film.light_diffuse[pixel] = diffuse * pixel_weight;  // light 0: the sun
+          if (has_specular) film.light_specular[pixel] = specular * pixel_weight;
+          if (has_visibility) film.light_visibility[pixel] = visibility * pixel_weight;
+          sunlit[pixel] += lit;
+        }
+      }
+    });
+    traced_total += traced;
+  };
+  arena.execute([&] { tbb::parallel_for(0, bands, band_pixels); });
   shadow_rays += traced_total.load();
 }
 
@@ -436,19 +796,30 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   render.shading.shadows = true;
   render.cancel = options.cancel;
   const auto cancelled = [&] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+  if (!sink) render.aovs = AovSet{}.add(Aov::light_visibility);  // nobody looks at the other layers
 
-  // The camera and the geometry do not move: the primary hits, once (with their surface records when
-  // they take at most a quarter of the memory budget).
-  report(StudyProgress::Phase::tracing_primary_hits, 0, 0.0, true);
+  // What may be cached, within a quarter of the memory budget: the surface records of the hits with the
+  // frames' compact shadow-ray starts, and for frames with images the shading constants too.
   const size_t samples = counts.pixel_count() * counts.spp;
-  st.kept_surfaces = static_cast<double>(samples) * sizeof(SurfacePoint) <= 0.25 * static_cast<double>(options.max_memory_bytes ? options.max_memory_bytes : default_memory_limit());
+  const double cache_budget =
+      0.25 * static_cast<double>(options.max_memory_bytes ? options.max_memory_bytes : default_memory_limit());
+  const auto fits = [&](size_t bytes_per_sample) { return static_cast<double>(samples) * bytes_per_sample <= cache_budget; };
+  st.kept_surfaces = fits(sizeof(SurfacePoint) + cache_bytes_per_sample(false, 0));
+  // Frames with images re-shade the sun alone when the cache holds everything else; ambient occlusion and
+  // occluder ids (closest-hit sun rays) are left to the full shading.
+  st.sun_only_shading = sink && render.shading.ao_samples == 0 && !render.aovs.has(Aov::light_occluder) &&
+                        fits(sizeof(SurfacePoint) + cache_bytes_per_sample(true, scene.lights.size() - 1));
+  const bool shade = static_cast<bool>(sink) || !st.kept_surfaces;
+  st.shaded_frames = shade;
+
+  // The camera and the geometry do not move: the primary hits, once.
+  report(StudyProgress::Phase::tracing_primary_hits, 0, 0.0, true);
   RenderOptions trace = render;
   trace.progress = [&](const RenderProgress& p) {
     report(StudyProgress::Phase::tracing_primary_hits, 0, double(p.tiles_done) / std::max<size_t>(1, p.tiles_total), false);
   };
   const auto trace_start = Clock::now();
-  const PrimaryHits hits = trace_primary_hits(scene, accel, camera, trace, st.kept_surfaces);
-  st.trace_seconds = seconds_since(trace_start);
+  PrimaryHits hits = trace_primary_hits(scene, accel, camera, trace, st.kept_surfaces);
   st.primary_rays = samples;
   for (size_t p = 0; p < counts.pixel_count(); ++p) {
     uint32_t covered = 0;
@@ -456,12 +827,31 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     counts.covered[p] = covered;
   }
 
+  // What every frame shares: the samples' shadow-ray starts, and for sun-only shading the materials and the
+  // scene's own lights.
+  tbb::task_arena arena(render.threads > 0 ? render.threads : tbb::task_arena::automatic);
+  const bool wide = Accel::native_packet_width() == 16 && render.packet_width != 8;
+  const int bands = band_count(counts.height);
+  const Viewer viewer = viewer_of(prepare_camera(camera, render.width, render.height));
+  SunCache cache;
+  if (!shade || st.sun_only_shading) {
+    cache_samples(hits, render.shading.mode, arena, cache);
+    if (st.sun_only_shading) {
+      if (wide) {
+        cache_shading<16>(scene, accel, hits, render, viewer, arena, cache, st.shadow_rays);
+      } else {
+        cache_shading<8>(scene, accel, hits, render, viewer, arena, cache, st.shadow_rays);
+      }
+    } else {
+      hits.surfaces = {};  // the shadow-ray starts are all a frame reads now
+    }
+  }
+  st.trace_seconds = seconds_since(trace_start);
+
   // Per frame: the sun, the sky, the cached hits shaded into one reused film, the sunlit samples tallied;
   // without a sink (no images), only the sun's shadow rays are traced.
-  const bool shade = static_cast<bool>(sink) || !st.kept_surfaces;
-  st.shaded_frames = shade;
-  if (!sink) render.aovs = AovSet{}.add(Aov::light_visibility);  // nobody looks at the other layers
   const Color own_ambient = options.keep_lights ? scene.ambient : Color(0.0f);
+  const Color background = render.background.value_or(scene.background);
   const uint32_t samples_per_pixel = counts.samples_per_pixel();
   Film film;
   for (int k = 0; k < total; ++k) {
@@ -478,10 +868,12 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       ++counts.frames;
       if (frame.sun_up) {
         ++counts.sun_up_frames;
-        if (Accel::native_packet_width() == 16 && render.packet_width != 8) {
-          add_sunlit_samples<16>(scene, accel, hits, render, counts.sunlit, st.shadow_rays);
+        if (wide) {
+          add_sunlit_samples<16>(cache, scene.lights[0], accel, counts.width, render.seed, bands, arena, counts.sunlit,
+                                 st.shadow_rays);
         } else {
-          add_sunlit_samples<8>(scene, accel, hits, render, counts.sunlit, st.shadow_rays);
+          add_sunlit_samples<8>(cache, scene.lights[0], accel, counts.width, render.seed, bands, arena, counts.sunlit,
+                                st.shadow_rays);
         }
       }
       st.frames_seconds += seconds_since(frame_start);
@@ -492,18 +884,35 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       report(StudyProgress::Phase::rendering_frames, k, double(p.tiles_done) / std::max<size_t>(1, p.tiles_total), false);
     };
     const auto frame_start = Clock::now();
-    RenderStats rs;
-    render_hits(scene, &accel, camera, render, hits, film, &rs);
-    if (rs.cancelled) {
-      st.cancelled = true;
-      break;
-    }
-    st.shadow_rays += rs.shadow_rays;
-    ++counts.frames;
-    if (frame.sun_up) {
-      ++counts.sun_up_frames;
-      const float* visibility = film.light_visibility.data();  // light 0, the sun, comes first
-      for (size_t p = 0; p < counts.pixel_count(); ++p) counts.sunlit[p] += visible_sample_count(visibility[p], samples_per_pixel);
+    if (st.sun_only_shading && k > 0) {
+      // The first frame's full shading left every layer that does not change in the film.
+      if (wide) {
+        shade_sun_frame<16>(cache, hits, scene.lights[0], accel, render, viewer, background,
+                            *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+      } else {
+        shade_sun_frame<8>(cache, hits, scene.lights[0], accel, render, viewer, background,
+                           *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+      }
+      ++counts.frames;
+      counts.sun_up_frames += frame.sun_up ? 1 : 0;
+    } else {
+      RenderStats rs;
+      render_hits(scene, &accel, camera, render, hits, film, &rs);
+      if (rs.cancelled) {
+        st.cancelled = true;
+        break;
+      }
+      st.shadow_rays += rs.shadow_rays;
+      ++counts.frames;
+      if (frame.sun_up) {
+        ++counts.sun_up_frames;
+        const float* visibility = film.light_visibility.data();  // light 0, the sun, comes first
+        for (size_t p = 0; p < counts.pixel_count(); ++p) {
+          counts.sunlit[p] += visible_sample_count(visibility[p], samples_per_pixel);
+        }
+      }
+      // Phong re-shading reads the cache alone: the surface records are no longer needed.
+      if (st.sun_only_shading && render.shading.mode == ShadingMode::phong) hits.surfaces = {};
     }
     st.frames_seconds += seconds_since(frame_start);
     if (sink) {

@@ -16,6 +16,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
+#include <cstring>
 #include <sstream>
 
 #include <unistd.h>
@@ -338,6 +340,198 @@ TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
       EXPECT_LT(lit, possible);  // some shadow, some sun
     }
   }
+}
+
+// A scene with every input of shading: a textured, double-sided ground (a checker of four colours: the
+// material differs from sample to sample), a smooth sphere (shading normals apart from the face normals, so the
+// shadow origin's terminator lift is at work), a shiny emissive box, a point light of the scene's own and a
+// switched-off spot; a perspective camera above it all.
+Scene shading_scene() {
+  Scene scene;
+  scene.ambient = Color(0.05f, 0.04f, 0.03f);
+  scene.background = Color(0.2f, 0.3f, 0.4f);
+  Texture checker;
+  checker.width = checker.height = 4;
+  for (int i = 0; i < 16; ++i) {
+    const bool dark = (i % 4 + i / 4) % 2 == 1;
+    checker.texels.push_back(dark ? Vec4(0.1f, 0.2f, 0.1f, 1.0f) : Vec4(0.9f, 0.8f, 0.6f, 1.0f));
+  }
+  scene.textures.push_back(checker);
+  Material ground = test::plain_material(Color(0.7f), Color(0.1f), 16.0f, true);
+  ground.base_color_texture.texture = 0;
+  Material ball = test::plain_material(Color(0.3f, 0.5f, 0.8f), Color(1.0f), 64.0f);
+  Material box = test::plain_material(Color(0.8f, 0.4f, 0.2f), Color(0.5f), 8.0f);
+  box.emission = Color(0.05f, 0.0f, 0.0f);
+  scene.materials = {ground, ball, box};
+  Mesh plane = make_plane(30.0f, 30.0f, 6);
+  plane.material = 0;
+  Mesh sphere = make_uv_sphere(24, 12, 2.0f);
+  sphere.material = 1;
+  Mesh cube = make_box(Vec3(2.0f, 3.0f, 2.0f));
+  cube.material = 2;
+  add_mesh_object(scene, plane, Mat4(1.0f), "ground");
+  add_mesh_object(scene, sphere, glm::translate(Mat4(1.0f), Vec3(0.0f, 2.0f, 0.0f)), "ball");
+  add_mesh_object(scene, cube, glm::translate(Mat4(1.0f), Vec3(4.0f, 1.5f, -3.0f)), "box");
+  bake_single_instances(scene);
+  Light lamp = test::point_light(Vec3(-4.0f, 6.0f, 4.0f), 30.0f);
+  lamp.attenuation = Attenuation::inverse_square;
+  Light spot;
+  spot.name = "spot";
+  spot.shape = SpotLight{Vec3(0.0f, 8.0f, 0.0f), Vec3(0.0f, -1.0f, 0.0f), 0.2f, 0.5f, SpotFalloff::gltf};
+  spot.intensity = 50.0f;
+  spot.enabled = false;
+  scene.lights = {lamp, spot};
+  scene.cameras.push_back(look_at(Vec3(10.0f, 8.0f, 14.0f), Vec3(0.0f, 1.0f, 0.0f), Vec3(0.0f, 1.0f, 0.0f), 0.9f));
+  return scene;
+}
+
+// The layer of two films that differs first, bit for bit, or "" when none does.
+template <typename T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+std::string first_difference(const Film& a, const Film& b) {
+  if (a.width != b.width || a.height != b.height || a.aovs.bits != b.aovs.bits || a.light_count != b.light_count) {
+    return "size, layers or lights";
+  }
+  const std::pair<const char*, bool> layers[] = {
+      {"beauty", same_bits(a.beauty, b.beauty)},
+      {"ambient", same_bits(a.ambient, b.ambient)},
+      {"emission", same_bits(a.emission, b.emission)},
+      {"N", same_bits(a.normal, b.normal)},
+      {"P", same_bits(a.position, b.position)},
+      {"albedo", same_bits(a.albedo, b.albedo)},
+      {"Z", same_bits(a.depth, b.depth)},
+      {"object_id", same_bits(a.object_id, b.object_id)},
+      {"primitive_id", same_bits(a.primitive_id, b.primitive_id)},
+      {"material_id", same_bits(a.material_id, b.material_id)},
+      {"light.diffuse", same_bits(a.light_diffuse, b.light_diffuse)},
+      {"light.specular", same_bits(a.light_specular, b.light_specular)},
+      {"light.visibility", same_bits(a.light_visibility, b.light_visibility)},
+      {"light.occluder", same_bits(a.light_occluder, b.light_occluder)},
+  };
+  for (const auto& [name, same] : layers) {
+    if (!same) return name;
+  }
+  return "";
+}
+
+TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
+  // After its first frame a study re-shades only the sun over cached materials, surface layers and the scene's
+  // own lights. Every frame's film must be the one render_hits makes of that frame, to the bit: every shading
+  // mode, a hard sun at 2 samples per pixel and a soft one at 3 rays per sample, the sun up and down (06:00 and
+  // 18:00 are night in a Zurich December, 09:00-15:00 day).
+  for (ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
+    for (double diameter : {0.0, 0.53}) {
+      StudyOptions o = zurich_study({2024, 12, 21}, 6 * 60, 18 * 60, 180);
+      o.render.width = 64;
+      o.render.height = 48;
+      o.render.spp = diameter > 0.0 ? 1 : 2;
+      o.render.shading.mode = mode;
+      o.render.aovs = study_frame_aovs();
+      o.sun_angular_diameter_deg = diameter;
+      o.sun_shadow_samples = 3;
+      o.sun_intensity = 2.0f;
+      o.keep_lights = true;
+      Scene scene = shading_scene();
+      const Camera camera = scene.cameras[0];
+      add_study_sun(scene, o);
+      ASSERT_EQ(scene.lights.size(), 3u);
+      const Accel accel(scene);
+      const std::vector<StudyFrame> frames = study_frames(o);
+      ASSERT_EQ(frames.size(), 5u);
+      std::vector<Film> films;
+      StudyStats stats;
+      const SunHoursCounts counts =
+          run_study(scene, accel, camera, frames, o, [&](const StudyFrame&, const Film& film) { films.push_back(film); },
+                    &stats);
+      ASSERT_TRUE(stats.sun_only_shading);
+      ASSERT_EQ(films.size(), frames.size());
+
+      // The references: one render_hits per frame, with the frame's sun and sky.
+      RenderOptions r = o.render;
+      r.aovs.add(Aov::light_visibility);
+      r.shading.shadows = true;
+      const PrimaryHits hits = trace_primary_hits(scene, accel, camera, r);
+      std::vector<uint32_t> sunlit(counts.pixel_count(), 0);
+      size_t lit_pixels = 0, shadowed_pixels = 0;
+      for (size_t k = 0; k < frames.size(); ++k) {
+        scene.lights[0] = study_sun_light(frames[k], o);
+        r.shading.ambient_light = scene.ambient + (frames[k].sun_up ? o.sky_ambient : Color(0.0f));
+        Film reference;
+        render_hits(scene, &accel, camera, r, hits, reference);
+        EXPECT_EQ(first_difference(films[k], reference), "")
+            << "mode " << static_cast<int>(mode) << ", sun " << diameter << "°, frame " << k;
+        for (size_t p = 0; p < counts.pixel_count(); ++p) {
+          const float v = reference.light_visibility[p];
+          sunlit[p] += frames[k].sun_up ? visible_sample_count(v, counts.samples_per_pixel()) : 0u;
+          lit_pixels += v > 0.0f;
+          shadowed_pixels += frames[k].sun_up && counts.covered[p] && v < 1.0f;
+        }
+      }
+      EXPECT_EQ(counts.sunlit, sunlit);  // the tallies are the reference films' visibility
+      // The test sees what it means to: sun and shadow, night frames, the lamp's light, the checker's colours.
+      EXPECT_FALSE(frames[0].sun_up);
+      EXPECT_TRUE(frames[2].sun_up);
+      EXPECT_GT(lit_pixels, 0u);
+      EXPECT_GT(shadowed_pixels, 0u);
+      const Film& noon = films[2];
+      const size_t pixels = noon.pixel_count();
+      float lamp = 0.0f;
+      std::set<float> albedo_reds;
+      for (size_t p = 0; p < pixels; ++p) {
+        lamp = std::max(lamp, noon.light_diffuse[pixels + p].r);
+        albedo_reds.insert(noon.albedo[p].r);
+      }
+      EXPECT_GT(lamp, 0.0f);
+      EXPECT_GT(albedo_reds.size(), 4u);
+    }
+  }
+}
+
+TEST(Study, SunShadowRaysAreTheShadingsShadowRays) {
+  // The study's cached shadow-ray starts give, for any direction of a distant light, the very ray shadow_ray()
+  // gives from the full surface record: on the smooth sphere (lifted origins) and the double-sided ground seen
+  // from below (flipped normals), towards directions on both sides of each surface.
+  const Scene scene = shading_scene();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const auto random_direction = [&] {
+    const float z = 2.0f * unit(rng) - 1.0f, phi = 2.0f * kPi * unit(rng);
+    const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+    return Vec3(r * std::cos(phi), r * std::sin(phi), z);
+  };
+  size_t lifted = 0, below = 0, compared = 0;
+  for (uint32_t instance : {0u, 1u}) {
+    const Mesh& mesh = scene.meshes[scene.instances[instance].mesh];
+    for (int trial = 0; trial < 400; ++trial) {
+      const uint32_t primitive = static_cast<uint32_t>(rng() % mesh.triangle_count());
+      float u = unit(rng), v = unit(rng);
+      if (u + v > 1.0f) u = 1.0f - u, v = 1.0f - v;
+      const SurfacePoint sp = make_surface_point(scene, instance, primitive, Vec2(u, v), random_direction());
+      for (ShadingMode mode : {ShadingMode::phong, ShadingMode::flat}) {
+        const SunShadowStart start = sun_shadow_start(sp, mode);
+        lifted += start.lifted != sp.position;
+        for (int d = 0; d < 8; ++d) {
+          LightSample ls;
+          ls.to_light = random_direction();
+          ls.distance = kInfinity;
+          below += glm::dot(sp.geometric_normal, ls.to_light) < 0.0f;
+          const Ray want = shadow_ray(sp, ls), got = sun_shadow_ray(start, ls.to_light);
+          ASSERT_EQ(std::memcmp(&want.origin, &got.origin, sizeof(Vec3)), 0) << "instance " << instance << " trial " << trial;
+          ASSERT_EQ(std::memcmp(&want.direction, &got.direction, sizeof(Vec3)), 0);
+          ASSERT_EQ(want.tnear, got.tnear);
+          ASSERT_EQ(want.tfar, got.tfar);
+          ++compared;
+        }
+        EXPECT_EQ(start.facing_normal, mode_normal(sp, mode));
+      }
+    }
+  }
+  EXPECT_EQ(compared, 2u * 400u * 2u * 8u);
+  EXPECT_GT(lifted, 100u);  // the sphere's points are lifted
+  EXPECT_GT(below, 1000u);  // and about half the directions lie below the surface
 }
 
 TEST(Study, SlicesMergeIntoTheFullRunBitForBit) {

@@ -12,7 +12,9 @@
 #include "phongrt/image_io.h"
 #include "phongrt/render.h"
 #include "phongrt/scene.h"
+#include "phongrt/shading.h"
 #include "phongrt/solar.h"
+#include "phongrt/surface.h"
 #include "phongrt/timezone.h"
 
 #include <atomic>
@@ -167,6 +169,24 @@ struct StudyFingerprint {
 StudyFingerprint study_fingerprint(const Scene& scene, const std::string& scene_name, const Camera& camera,
                                    const StudyOptions& options, const std::vector<StudyFrame>& frames);
 
+/// Where a cached hit's shadow rays towards a distant light start, for any direction of the light:
+/// shadow_ray_origin()'s terminator-lifted point and its offset along the geometric normal (surface.h)
+/// depend on the light only through the side of the surface it is on, so they are computed once per sample.
+/// 48 bytes, where a frame would otherwise read the 180-byte SurfacePoint.
+struct SunShadowStart {
+  Vec3 lifted{0.0f};            ///< the position after Hanika's lift (the position itself where there is none)
+  Vec3 offset{0.0f};            ///< shadow_offset(sp) × the geometric normal, component by component
+  Vec3 geometric_normal{0.0f};  ///< the side of the surface the offset goes to
+  Vec3 facing_normal{0.0f};     ///< mode_normal(sp, mode): the light reaches the sample only from this side
+};
+
+/// The shadow-ray start of the hit `sp` under shading `mode`.
+SunShadowStart sun_shadow_start(const SurfacePoint& sp, ShadingMode mode);
+
+/// The shadow ray towards a distant light along unit `to_light`: bit for bit shadow_ray(sp, ls) for the
+/// LightSample ls = {to_light, kInfinity, ...} of `start`'s hit.
+Ray sun_shadow_ray(const SunShadowStart& start, Vec3 to_light);
+
 /// Called after each rendered frame with its film (light 0 is the sun); e.g. to write the frame's image.
 using StudyFrameSink = std::function<void(const StudyFrame&, const Film&)>;
 
@@ -178,13 +198,16 @@ struct StudyStats {
   uint64_t shadow_rays = 0;
   bool kept_surfaces = false;    ///< the hits' surface records were cached (memory allowed it)
   bool shaded_frames = false;    ///< frames were shaded (a sink wants images); else only shadow rays traced
+  bool sun_only_shading = false; ///< frames after the first re-shaded only the sun's light (the rest cached)
   bool cancelled = false;
 };
 
 /// Renders the frames of options.slice: traces the primary hits once, then per frame sets the sun
 /// (scene.lights[0], as add_study_sun left it) and shades the cached hits into one reused Film for the
-/// sink. Without a sink only the sun's shadow rays are traced (the same rays, the same tallies). Returns
-/// the slice's tallies (study_hash and description left empty: see study_fingerprint).
+/// sink: the first frame fully (render_hits), the others, when the memory budget allows, by re-shading only
+/// the sun's light over what does not change (the same film, bit for bit). Without a sink only the sun's
+/// shadow rays are traced (the same rays, the same tallies). Returns the slice's tallies (study_hash and
+/// description left empty: see study_fingerprint).
 SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera, const std::vector<StudyFrame>& frames,
                          const StudyOptions& options, const StudyFrameSink& sink = {}, StudyStats* stats = nullptr);
 
