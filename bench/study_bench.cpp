@@ -178,6 +178,9 @@ int run(const Settings& s) {
              s.sun_diameter_deg > 0 ? s.shadow_samples : 1, s.all_aovs ? "all but occluder" : "visibility-only",
              tbb::this_task_arena::max_concurrency(), Accel::native_packet_width(), s.reps);
   const auto cpu_ratio = [&](Side study, Side base) { return median(cpu[study]) / median(cpu[base]); };
+  fmt::print("CPU seconds (medians): renders {:.3f}, renders with the visibility AOV only {:.3f}, study with frames "
+             "{:.3f}, study map only {:.3f}\n",
+             median(cpu[renders]), median(cpu[renders_lean]), median(cpu[study_frames_side]), median(cpu[study_map]));
   fmt::print("| {} steps | {} renders | study | study / renders | CPU-time ratio |\n|---|---:|---:|---:|---:|\n", s.steps,
              s.steps);
   fmt::print("| frames shaded (AOVs as above), no writing | {:.3f} s | {:.3f} s | {:.3f} | {:.3f} |\n", r, sf, sf / r,

@@ -620,14 +620,23 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
   const bool soft = is_area_light(sun);
   const Vec3 hard_to_light = sample_light(sun, Vec3(0.0f), Vec2(0.5f)).to_light;
   std::atomic<uint64_t> traced_total{0};
+  // A band is done in chunks of blocks holding at most kChunkShadowSamples shadow samples: rays and the sun's
+  // light block by block (coherent packets), then the sums row by row (the film and tallies written in order).
+  constexpr int kChunkShadowSamples = 1 << 14;
+  const int samples_per_block = kBlock * kBlock * spp * rays;
+  const int chunk_width = kBlock * std::max(1, kChunkShadowSamples / samples_per_block);
   const auto band_pixels = [&](int band) {
-    // One block's sun shadow samples, in order: covered pixel samples, then shadow rays j. Only those that
+    // The chunk's shadow samples, in order: blocks, covered pixel samples, then shadow rays j. Only those that
     // reach the sun are shaded: shade_packet adds nothing of the others.
     struct ShadowSample {
       Vec2 u{0.5f};
       bool visible = false;
+      Color diffuse{0.0f}, specular{0.0f};  // the sun's light, where visible
     };
-    std::vector<ShadowSample> shadow(static_cast<size_t>(kBlock * kBlock * spp * rays));
+    std::vector<ShadowSample> shadow(static_cast<size_t>(chunk_width / kBlock) * samples_per_block);
+    // Per pixel of the chunk, [row · chunk_width + column]: its first shadow sample and first cached sample.
+    std::vector<uint32_t> first_shadow(static_cast<size_t>(kBlock * chunk_width));
+    std::vector<size_t> first_cached(first_shadow.size());
     RayPacket<W> packet;
     LaneMask<W> active;
     uint32_t shadow_of[W];
@@ -641,18 +650,23 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
       lanes = 0;
     };
     SurfacePoint at;  // Phong: the hit's position and shading normal, all illuminate() reads of it in this mode
+    const int y0 = band * kBlock, y1 = std::min(y0 + kBlock, film.height);
     size_t next = cache.band_begin[static_cast<size_t>(band)];
-    for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
+    for (int cx0 = 0; cx0 < film.width; cx0 += chunk_width) {
+      const int cx1 = std::min(cx0 + chunk_width, film.width);
       // The sun's shadow rays, with the facing test and the rays of shade_packet.
-      const size_t first = next;
-      if (sun.enabled) {
-        uint32_t e = 0;
+      uint32_t e = 0;
+      for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
         for (int y = y0; y < y1; ++y) {
-          for (int x = x0; x < x1; ++x) {
+          for (int x = x0; x < std::min(x0 + kBlock, cx1); ++x) {
             const size_t pixel = film.index(x, y);
+            const size_t local = static_cast<size_t>(y - y0) * chunk_width + (x - cx0);
+            first_shadow[local] = e;
+            first_cached[local] = next;
             for (int s = 0; s < spp; ++s) {
               if (!cache.covered[pixel * spp + s]) continue;
               const CachedSample& cs = cache.samples[next++];
+              if (!sun.enabled) continue;
               for (int j = 0; j < rays; ++j, ++e) {
                 ShadowSample& ss = shadow[e];
                 ss.visible = false;
@@ -671,41 +685,67 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
             }
           }
         }
-        if (lanes) flush();
       }
-      // The sun's light where it arrives, the pixels' sums, into the film.
-      next = first;
-      size_t e = 0;
+      if (lanes) flush();
+
+      // The sun's light where it arrives, in the same order (apart from the sums: none lives across the calls).
+      if (sun.enabled) {
+        size_t c = first_cached[0];
+        e = 0;
+        for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
+          for (int y = y0; y < y1; ++y) {
+            for (int x = x0; x < std::min(x0 + kBlock, cx1); ++x) {
+              const size_t pixel = film.index(x, y);
+              for (int s = 0; s < spp; ++s) {
+                const size_t i = pixel * spp + s;
+                if (!cache.covered[i]) continue;
+                const CachedSample& cs = cache.samples[c];
+                if (phong) {
+                  at.position = cache.position[c];
+                  at.shading_normal = cs.start.facing_normal;
+                  at.geometric_normal = cs.start.geometric_normal;
+                }
+                const ReflectionParams& params = cache.constants[cache.constants_of[c]].params;
+                for (int j = 0; j < rays; ++j, ++e) {
+                  ShadowSample& ss = shadow[e];
+                  if (!ss.visible) continue;
+                  LightContribution contribution;
+                  illuminate(phong ? at : hits.surfaces[i], params, sun, ss.u, viewer, mode, contribution);
+                  ss.diffuse = contribution.diffuse;
+                  ss.specular = contribution.specular;
+                }
+                ++c;
+              }
+            }
+          }
+        }
+      }
+
+      // The pixels' sums, row by row, into the film.
       for (int y = y0; y < y1; ++y) {
-        for (int x = x0; x < x1; ++x) {
+        for (int x = cx0; x < cx1; ++x) {
           const size_t pixel = film.index(x, y);
+          const size_t local = static_cast<size_t>(y - y0) * chunk_width + (x - cx0);
+          size_t c = first_cached[local];
+          uint32_t se = first_shadow[local];
           Vec4 beauty(0.0f);
           Color ambient(0.0f), diffuse(0.0f), specular(0.0f);
           float visibility = 0.0f;
           uint32_t lit = 0;
           for (int s = 0; s < spp; ++s) {
-            const size_t i = pixel * spp + s;
-            if (!cache.covered[i]) {
+            if (!cache.covered[pixel * spp + s]) {
               beauty += Vec4(background, 0.0f);
               continue;
             }
-            const uint32_t k = cache.constants_of[next];
+            const uint32_t k = cache.constants_of[c];
             Color colour = unlit_of[k];
             Color sun_diffuse(0.0f), sun_specular(0.0f);
             float sun_visibility = 0.0f;
             if (sun.enabled) {
-              for (int j = 0; j < rays; ++j, ++e) {
-                if (!shadow[e].visible) continue;
-                const CachedSample& cs = cache.samples[next];
-                if (phong) {
-                  at.position = cache.position[next];
-                  at.shading_normal = cs.start.facing_normal;
-                  at.geometric_normal = cs.start.geometric_normal;
-                }
-                LightContribution c;
-                illuminate(phong ? at : hits.surfaces[i], cache.constants[k].params, sun, shadow[e].u, viewer, mode, c);
-                sun_diffuse += c.diffuse;
-                sun_specular += c.specular;
+              for (int j = 0; j < rays; ++j, ++se) {
+                if (!shadow[se].visible) continue;
+                sun_diffuse += shadow[se].diffuse;
+                sun_specular += shadow[se].specular;
                 sun_visibility += 1.0f;
                 ++lit;
               }
@@ -717,14 +757,14 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               colour += sun_diffuse + sun_specular;
             }
             for (size_t l = 0; l < own; ++l) {
-              if (cache.own_enabled[l]) colour += cache.own_light_colour[next * own + l];
+              if (cache.own_enabled[l]) colour += cache.own_light_colour[c * own + l];
             }
             beauty += Vec4(colour, 1.0f);
             ambient += ambient_of[k];
             diffuse += sun_diffuse;
             specular += sun_specular;
             visibility += sun_visibility;
-            ++next;
+            ++c;
           }
           film.beauty[pixel] = beauty * pixel_weight;
           if (has_ambient) film.ambient[pixel] = ambient * pixel_weight;
@@ -734,7 +774,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
           sunlit[pixel] += lit;
         }
       }
-    });
+    }
     traced_total += traced;
   };
   arena.execute([&] { tbb::parallel_for(0, bands, band_pixels); });
