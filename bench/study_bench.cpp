@@ -19,7 +19,9 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <sys/resource.h>
@@ -108,13 +110,12 @@ int run(const Settings& s) {
   for (const Light& light : scene.lights) names.push_back(light.name);
   OutputOptions output;
   output.light_layer_names = light_layer_names(names);
-  const auto write_frame = [&](const StudyFrame& f, const Film& film) {
-    write_image((dir / study_frame_path("frame_{timestamp}.exr", f)).string(), film, output);
-  };
   const StudyFrameSink keep_frames = [](const StudyFrame&, const Film&) {};  // shaded, not written
 
   enum Side { renders, renders_lean, study_frames_side, study_map, count_ };
-  std::vector<double> t[count_], cpu[count_], trace_t, build_t, study_write_t, renders_write_t;
+  std::vector<double> t[count_], cpu[count_], trace_t, build_t;
+  std::vector<double> study_write_t[2], renders_write_t[2], study_write_cpu[2], renders_write_cpu[2];  // [overlapped]
+  const int writer_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   for (int rep = 0; rep <= s.reps; ++rep) {  // rep 0 warms caches, page tables and thread pools: dropped
     const bool keep = rep > 0;
     // Rotate which side goes first, so a slow phase of the shared machine does not fall on one side only.
@@ -154,18 +155,39 @@ int run(const Settings& s) {
       build_t.push_back(seconds_since(start));
     }
     if (s.writing && keep) {
-      auto start = Clock::now();
-      SunHoursCounts counts = run_study(scene, accel, camera, frames, options, write_frame);
-      write_sun_hours_exr((dir / "sun_hours.exr").string(), counts);
-      write_sun_hours_png((dir / "sun_hours.png").string(), counts);
-      study_write_t.push_back(seconds_since(start));
-      start = Clock::now();
-      Film film;
-      for (const StudyFrame& f : frames) {
-        render_frame(f, options.render, film);
-        write_frame(f, film);
+      // Like with like: the same frames, files and writer on both sides; first each frame written in its turn on
+      // the rendering thread (as separate `phongrt render` runs write), then handed to writer threads while the
+      // next frames render (what `phongrt study` does), which the renders get too.
+      for (int overlapped = 0; overlapped < 2; ++overlapped) {
+        std::unique_ptr<FrameWriter> writer;
+        const auto write = [&](const StudyFrame& f, const Film& film) {
+          const std::string path = (dir / study_frame_path("frame_{timestamp}.exr", f)).string();
+          if (!writer) return write_image(path, film, output);
+          writer->write(film, [path, &output](const Film& copy) { write_image(path, copy, output); });
+        };
+        for (int k = 0; k < 2; ++k) {
+          const bool study_side = (k + rep) % 2 == 0;  // alternate which goes first
+          if (overlapped) writer = std::make_unique<FrameWriter>(writer_threads, writer_threads + 1);
+          const auto start = Clock::now();
+          const double cpu_start = cpu_seconds();
+          if (study_side) {
+            const SunHoursCounts counts = run_study(scene, accel, camera, frames, options, write);
+            if (writer) writer->finish();
+            write_sun_hours_exr((dir / "sun_hours.exr").string(), counts);
+            write_sun_hours_png((dir / "sun_hours.png").string(), counts);
+          } else {
+            Film film;
+            for (const StudyFrame& f : frames) {
+              render_frame(f, options.render, film);
+              write(f, film);
+            }
+            if (writer) writer->finish();
+          }
+          (study_side ? study_write_t : renders_write_t)[overlapped].push_back(seconds_since(start));
+          (study_side ? study_write_cpu : renders_write_cpu)[overlapped].push_back(cpu_seconds() - cpu_start);
+          writer.reset();
+        }
       }
-      renders_write_t.push_back(seconds_since(start));
     }
   }
   if (s.writing) fs::remove_all(dir);
@@ -191,8 +213,17 @@ int run(const Settings& s) {
   fmt::print("| sun-hours map only, renders each building the BVH ({:.3f} s) | {:.3f} s | {:.3f} s | {:.3f} | |\n", build,
              r_lean + s.steps * build, sm, sm / (r_lean + s.steps * build));
   if (s.writing) {
-    const double sw = median(study_write_t), rw = median(renders_write_t);
-    fmt::print("| frames shaded and written as EXR | {:.3f} s | {:.3f} s (and the map) | {:.3f} |\n", rw, sw, sw / rw);
+    for (int overlapped = 0; overlapped < 2; ++overlapped) {
+      const double sw = median(study_write_t[overlapped]), rw = median(renders_write_t[overlapped]);
+      fmt::print("| frames shaded and written as EXR, {} | {:.3f} s | {:.3f} s (and the map) | {:.3f} | {:.3f} |\n",
+                 overlapped ? fmt::format("on {} writer threads while the next frames render (FrameWriter, both sides)",
+                                          writer_threads)
+                            : std::string("each in its turn on the rendering thread (both sides)"),
+                 rw, sw, sw / rw, median(study_write_cpu[overlapped]) / median(renders_write_cpu[overlapped]));
+    }
+    fmt::print("| `phongrt study` (writer threads) against renders writing in turn (separate `phongrt render` runs) | "
+               "{:.3f} s | {:.3f} s | {:.3f} | |\n",
+               median(renders_write_t[0]), median(study_write_t[1]), median(study_write_t[1]) / median(renders_write_t[0]));
   }
   return 0;
 }

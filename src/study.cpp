@@ -27,7 +27,11 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <mutex>
+#include <thread>
 #include <set>
 
 namespace phongrt {
@@ -964,6 +968,83 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   }
   report(StudyProgress::Phase::done, counts.frames, 0.0, true);
   return counts;
+}
+
+struct FrameWriter::State {
+  using Writer = std::function<void(const Film&)>;
+  std::vector<Film> films;          // the buffers
+  std::vector<size_t> free_films;   // indices of buffers no write uses
+  std::deque<std::pair<Writer, size_t>> queue;  // writes handed over, not yet started
+  bool closing = false;
+  std::exception_ptr error;         // the first write error
+  std::mutex mutex;
+  std::condition_variable changed;  // a buffer came free, a write came in, or closing
+  std::vector<std::thread> threads;
+
+  void work() {
+    std::unique_lock lock(mutex);
+    for (;;) {
+      changed.wait(lock, [&] { return !queue.empty() || closing; });
+      if (queue.empty()) return;  // closing, nothing left
+      Writer writer = std::move(queue.front().first);
+      const size_t film = queue.front().second;
+      queue.pop_front();
+      const bool skip = static_cast<bool>(error);  // after an error, writes are dropped
+      lock.unlock();
+      std::exception_ptr failure;
+      if (!skip) {
+        try {
+          writer(films[film]);
+        } catch (...) {
+          failure = std::current_exception();
+        }
+      }
+      lock.lock();
+      if (failure && !error) error = failure;
+      free_films.push_back(film);
+      changed.notify_all();
+    }
+  }
+
+  void close() {
+    {
+      std::lock_guard lock(mutex);
+      closing = true;
+    }
+    changed.notify_all();
+    for (std::thread& t : threads) {
+      if (t.joinable()) t.join();
+    }
+  }
+};
+
+FrameWriter::FrameWriter(int threads, int slots) : state_(std::make_unique<State>()) {
+  if (threads < 1 || slots < 1) throw Error("", "frame writer", "needs threads >= 1 and slots >= 1");
+  state_->films.resize(static_cast<size_t>(slots));
+  for (size_t i = 0; i < state_->films.size(); ++i) state_->free_films.push_back(i);
+  for (int t = 0; t < threads; ++t) state_->threads.emplace_back([s = state_.get()] { s->work(); });
+}
+
+FrameWriter::~FrameWriter() { state_->close(); }
+
+void FrameWriter::write(const Film& film, std::function<void(const Film&)> writer) {
+  State& s = *state_;
+  std::unique_lock lock(s.mutex);
+  if (s.closing) throw Error("", "frame writer", "write after finish");
+  s.changed.wait(lock, [&] { return !s.free_films.empty() || s.error; });
+  if (s.error) std::rethrow_exception(s.error);
+  const size_t slot = s.free_films.back();
+  s.free_films.pop_back();
+  lock.unlock();
+  s.films[slot] = film;  // a copy: the study reuses its film for the next frame (the buffer's memory is reused)
+  lock.lock();
+  s.queue.emplace_back(std::move(writer), slot);
+  s.changed.notify_all();
+}
+
+void FrameWriter::finish() {
+  state_->close();
+  if (state_->error) std::rethrow_exception(state_->error);
 }
 
 SunHoursCounts merge_sun_hours(const std::vector<SunHoursCounts>& parts, const std::vector<std::string>& names) {

@@ -16,6 +16,11 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <atomic>
+#include <chrono>
 #include <set>
 #include <cstring>
 #include <sstream>
@@ -532,6 +537,53 @@ TEST(Study, SunShadowRaysAreTheShadingsShadowRays) {
   EXPECT_EQ(compared, 2u * 400u * 2u * 8u);
   EXPECT_GT(lifted, 100u);  // the sphere's points are lifted
   EXPECT_GT(below, 1000u);  // and about half the directions lie below the surface
+}
+
+TEST(Study, FrameWriterWritesEachFrameAsItWasHandedOver) {
+  // 40 frames through 3 threads and 2 buffers: each writer sees the film as it was when handed over, although
+  // the caller overwrites its film at once (as a study reuses its own), and every frame is written once.
+  FrameWriter writer(3, 2);
+  std::mutex mutex;
+  std::map<int, float> written;  // frame → the beauty the writer saw
+  Film film = make_film(8, 4, AovSet{}, 0);
+  for (int k = 0; k < 40; ++k) {
+    std::fill(film.beauty.begin(), film.beauty.end(), Vec4(static_cast<float>(k)));
+    writer.write(film, [k, &mutex, &written](const Film& copy) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200 * (k % 3)));  // writes finish out of order
+      const float seen = copy.beauty[copy.index(7, 3)].r;
+      for (const Vec4& b : copy.beauty) ASSERT_EQ(b.r, seen);  // one frame's film, not a mix
+      std::lock_guard lock(mutex);
+      EXPECT_TRUE(written.emplace(k, seen).second) << "frame " << k << " written twice";
+    });
+    std::fill(film.beauty.begin(), film.beauty.end(), Vec4(-1.0f));  // the study's next frame
+  }
+  writer.finish();
+  ASSERT_EQ(written.size(), 40u);
+  for (const auto& [k, seen] : written) EXPECT_EQ(seen, static_cast<float>(k));
+  EXPECT_THROW(writer.write(film, [](const Film&) {}), Error);  // finished
+}
+
+TEST(Study, FrameWriterReportsTheFirstWriteError) {
+  // A write that fails stops the writer: the error comes back from a later write() or from finish(), and no
+  // write starts after it.
+  FrameWriter writer(1, 1);
+  std::atomic<int> started{0};
+  const Film film = make_film(2, 2, AovSet{}, 0);
+  bool thrown = false;
+  try {
+    for (int k = 0; k < 50; ++k) {
+      writer.write(film, [k, &started](const Film&) {
+        ++started;
+        if (k == 2) throw Error("frame_2.exr", "", "disk full", ErrorKind::output);
+      });
+    }
+    writer.finish();
+  } catch (const Error& e) {
+    thrown = true;
+    EXPECT_NE(std::string(e.what()).find("disk full"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(thrown);
+  EXPECT_EQ(started.load(), 3);  // frames 0, 1 and the failing 2; one thread, so nothing ran beside them
 }
 
 TEST(Study, SlicesMergeIntoTheFullRunBitForBit) {

@@ -20,6 +20,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -189,6 +190,31 @@ Ray sun_shadow_ray(const SunShadowStart& start, Vec3 to_light);
 
 /// Called after each rendered frame with its film (light 0 is the sun); e.g. to write the frame's image.
 using StudyFrameSink = std::function<void(const StudyFrame&, const Film&)>;
+
+/// Writes a study's frames on background threads while it renders on: write() copies a frame's film into
+/// one of `slots` buffers and runs the given writer for it on one of `threads` threads (frames are separate
+/// files, so several are written at once); it waits while every buffer is taken. Whatever the writer needs of
+/// the frame's moment (metadata of the scene's current sun) must be captured by it, not read when it runs.
+/// The first exception a writer throws is thrown again by the next write() or by finish(); no writer starts
+/// after it.
+class FrameWriter {
+ public:
+  /// `threads` ≥ 1 writer threads, `slots` ≥ 1 film buffers (each the size of one frame's film).
+  FrameWriter(int threads, int slots);
+  ~FrameWriter();  ///< finishes the writes under way and those queued; never throws
+  FrameWriter(const FrameWriter&) = delete;
+  FrameWriter& operator=(const FrameWriter&) = delete;
+
+  /// Queues `writer` to run for a copy of `film`.
+  void write(const Film& film, std::function<void(const Film&)> writer);
+  /// Waits until every queued write is done and stops the threads; throws the first write error. No write()
+  /// after it.
+  void finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 struct StudyStats {
   double trace_seconds = 0.0;    ///< primary hits, once

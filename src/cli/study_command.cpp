@@ -14,9 +14,11 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <thread>
 
 namespace phongrt::cli {
 namespace {
@@ -42,6 +44,7 @@ struct StudyArgs {
   std::string frames;
   std::string name = "frame_{timestamp}.exr";
   bool png = false, no_frames = false, half = false, quiet = false, occluders = false;
+  int write_threads = 0;  // 0: one per hardware thread
   float exposure_ev = 0.0f;
   ColorMap colormap = ColorMap::viridis;
   // Flags whose absence lets the scene file's settings apply, or that must be given.
@@ -92,6 +95,17 @@ void make_output_folder(const std::string& dir) {
   if (fs::exists(dir, ec)) throw Error(dir, "", "cannot write: it exists and is not a folder", ErrorKind::output);
   fs::create_directories(dir, ec);
   if (ec) throw Error(dir, "", "cannot create the output folder: " + ec.message(), ErrorKind::output);
+}
+
+// Bytes of one frame's film: a 1×1 film's buffers, times the pixels.
+uint64_t study_film_bytes(const RenderOptions& r, size_t lights) {
+  const Film one = make_film(1, 1, r.aovs, lights);
+  const auto bytes = [](const auto& v) { return static_cast<uint64_t>(v.size() * sizeof(v[0])); };
+  const uint64_t per_pixel = bytes(one.beauty) + bytes(one.ambient) + bytes(one.emission) + bytes(one.normal) +
+                             bytes(one.position) + bytes(one.albedo) + bytes(one.depth) + bytes(one.object_id) +
+                             bytes(one.primitive_id) + bytes(one.material_id) + bytes(one.light_diffuse) +
+                             bytes(one.light_specular) + bytes(one.light_visibility) + bytes(one.light_occluder);
+  return per_pixel * static_cast<uint64_t>(r.width) * static_cast<uint64_t>(r.height);
 }
 
 // Writes the sun-hours PNG and warns, as compare does for its heatmap, when its legend has no text.
@@ -197,17 +211,30 @@ int run_study_command(StudyArgs& args) {
   output.light_layer_names = light_layer_names(names);
   RenderOptions recorded = options.render;
   recorded.aovs.add(Aov::light_visibility);
+  // Frames are written on writer threads while the next ones render: as many threads as asked (or as the
+  // machine has), and a film buffer for each plus one, within a quarter of the memory budget.
+  std::unique_ptr<FrameWriter> writer;
+  if (write_frames) {
+    const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int threads = args.write_threads > 0 ? args.write_threads : hardware;
+    const uint64_t film_bytes = study_film_bytes(recorded, scene.lights.size());
+    const uint64_t affordable = std::max<uint64_t>(1, max_memory / 4 / std::max<uint64_t>(1, film_bytes));
+    const int slots = static_cast<int>(std::min<uint64_t>(affordable, static_cast<uint64_t>(threads) + 1));
+    writer = std::make_unique<FrameWriter>(std::min(threads, slots), slots);
+  }
   const StudyFrameSink sink = [&](const StudyFrame& frame, const Film& film) {
     if (!write_frames) return;
     const fs::path file = dir / study_frame_path(args.name, frame);
     if (file.has_parent_path()) make_output_folder(file.parent_path().string());  // a pattern may name subfolders
     const std::string path = file.string();
+    // The header records the scene as it is now (its sun is this frame's), not when the write runs.
     OutputOptions o = output;
     o.metadata = study_frame_metadata(frame, {&scene, &camera, &recorded, args.scene.scene, path});
-    write_image(path, film, o);
-    if (args.png && image_format_for(path) != ImageFormat::png) {
-      write_image((fs::path(path).replace_extension(".png")).string(), film, o);
-    }
+    const bool png = args.png && image_format_for(path) != ImageFormat::png;
+    writer->write(film, [path, o = std::move(o), png](const Film& copy) {
+      write_image(path, copy, o);
+      if (png) write_image((fs::path(path).replace_extension(".png")).string(), copy, o);
+    });
   };
 
   StudyBar bar(!args.quiet);
@@ -216,6 +243,10 @@ int run_study_command(StudyArgs& args) {
   options.cancel = interrupt.flag();
   StudyStats stats;
   SunHoursCounts counts = run_study(scene, accel, camera, frames, options, sink, &stats);
+  const auto writes_start = std::chrono::steady_clock::now();
+  if (writer) writer->finish();  // the last frames' writes
+  const double final_writes_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - writes_start).count();
   bar.finish();
   if (stats.cancelled) {
     fmt::print(stderr, "phongrt: interrupted after {} frames; the frames written are complete, no sun-hours map "
@@ -238,10 +269,10 @@ int run_study_command(StudyArgs& args) {
   if (!args.quiet) {
     const double per_frame = counts.frames ? stats.frames_seconds / counts.frames : 0.0;
     fmt::print("{} frames of {} (slice {}/{}), {} with the sun up, {}x{}, {} spp x {} sun rays; primary hits "
-               "{:.3f} s once, {:.3f} s per frame, writing {:.3f} s; {:g} daylight hours -> {}\n",
+               "{:.3f} s once, {:.3f} s per frame, waiting for frame writes {:.3f} s; {:g} daylight hours -> {}\n",
                counts.frames, frames.size(), options.slice.index, options.slice.count, counts.sun_up_frames,
                options.render.width, options.render.height, counts.spp, counts.shadow_samples, stats.trace_seconds,
-               per_frame, stats.sink_seconds, daylight_hours(counts), map_path);
+               per_frame, stats.sink_seconds + final_writes_seconds, daylight_hours(counts), map_path);
   }
   return 0;
 }
@@ -331,6 +362,10 @@ void add_study_command(CLI::App& app, Runner& run) {
   cmd->add_flag("--occluders", a.occluders, "Frame EXRs also name each pixel's sun occluder (light.sun.occluder)");
   cmd->add_flag("--png", a.png, "Also write a PNG of each frame next to its image");
   cmd->add_flag("--no-frames", a.no_frames, "Write no frame images, only sun.csv and the sun-hours map");
+  cmd->add_option("--write-threads", a.write_threads, "Threads writing frame images while the study renders on "
+                                                     "(0 = one per hardware thread)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 256));
   cmd->add_option("--exposure", a.exposure_ev, "Exposure in stops (display formats)")->capture_default_str();
   cmd->add_flag("--half", a.half, "EXR colour channels as half floats");
   add_color_map_flag(cmd, a.colormap, "sun_hours.png");
