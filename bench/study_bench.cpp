@@ -1,8 +1,9 @@
 // study_bench — what a sun study saves: a study of N time steps (primary hits traced once, then only the sun's
 // shading and shadow rays per step) against N single renders of the same scene, image size, sun and AOVs.
-// The two are measured side by side, alternating, several times; medians are reported, because the machine is
-// shared and noisy. Image writing is excluded from both, then measured with it (`--writing`). `--smoke` runs
-// it tiny, for the test suite.
+// The two are measured side by side, alternating, several times; medians of wall and CPU time are reported,
+// because the machine is shared and noisy. Image writing is excluded from both, then measured with it
+// (`--writing`), the same files and writer on both sides: each write in its turn, then on FrameWriter's
+// threads. `--only SIDE` runs one side (for a profiler); `--smoke` runs it tiny, for the test suite.
 #include "bench_scenes.h"
 
 #include "phongrt/accel.h"

@@ -669,16 +669,29 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
             first_cached[local] = next;
             for (int s = 0; s < spp; ++s) {
               if (!cache.covered[pixel * spp + s]) continue;
-              const CachedSample& cs = cache.samples[next++];
+              const size_t c = next++;
+              const CachedSample& cs = cache.samples[c];
               if (!sun.enabled) continue;
+              if (soft && phong) {
+                at.position = cache.position[c];
+                at.shading_normal = cs.start.facing_normal;
+                at.geometric_normal = cs.start.geometric_normal;
+              }
               for (int j = 0; j < rays; ++j, ++e) {
                 ShadowSample& ss = shadow[e];
                 ss.visible = false;
                 Vec3 to_light = hard_to_light;
                 if (soft) {
+                  // Each ray has its own direction in the sun's disc: illuminate() now, as shade_packet does,
+                  // rather than sample the disc twice.
                   ss.u = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
                                              static_cast<uint32_t>(s), j, 0, render.seed);
-                  to_light = sample_light(sun, Vec3(0.0f), ss.u).to_light;
+                  LightContribution contribution;
+                  illuminate(phong ? at : hits.surfaces[pixel * spp + s], cache.constants[cache.constants_of[c]].params,
+                             sun, ss.u, viewer, mode, contribution);
+                  ss.diffuse = contribution.diffuse;
+                  ss.specular = contribution.specular;
+                  to_light = contribution.at_hit.to_light;
                 }
                 if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) continue;  // facing away: no ray
                 packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));
@@ -692,8 +705,9 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
       }
       if (lanes) flush();
 
-      // The sun's light where it arrives, in the same order (apart from the sums: none lives across the calls).
-      if (sun.enabled) {
+      // The hard sun's light where it arrives, in the same order (apart from the sums: none lives across the
+      // calls).
+      if (sun.enabled && !soft) {
         size_t c = first_cached[0];
         e = 0;
         for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
