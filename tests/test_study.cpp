@@ -495,6 +495,47 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
   }
 }
 
+TEST(Study, TightMemoryBudgetsGiveTheSameFramesAndTallies) {
+  // What the memory budget lets a study cache changes how frames are made, never what they hold: sun-only
+  // re-shading (everything cached), full shading of cached surface records (room for those and the shadow-ray
+  // starts only), and full shading that rebuilds the records each frame (room for nothing).
+  StudyOptions o = zurich_study({2024, 12, 21}, 6 * 60, 18 * 60, 180);
+  o.render.width = 64;
+  o.render.height = 48;
+  o.render.spp = 2;
+  o.render.aovs = study_frame_aovs();
+  o.keep_lights = true;
+  Scene scene = shading_scene();
+  const Camera camera = scene.cameras[0];
+  add_study_sun(scene, o);
+  const Accel accel(scene);
+  const std::vector<StudyFrame> frames = study_frames(o);
+  const uint64_t samples = 64u * 48u * 2u;
+  // A quarter of the budget may be cached: the records plus 64 bytes a sample hold the shadow-ray starts but
+  // not the shading constants and the two own lights' colours as well; 100 bytes a sample hold no records.
+  const uint64_t budgets[] = {0, 4 * samples * (sizeof(SurfacePoint) + 64), 4 * samples * 100};
+  std::vector<std::vector<Film>> films(3);
+  std::vector<SunHoursCounts> counts(3);
+  std::vector<SunHoursCounts> maps(3);
+  for (int b = 0; b < 3; ++b) {
+    o.max_memory_bytes = budgets[b];
+    StudyStats stats, map_stats;
+    counts[b] = run_study(scene, accel, camera, frames, o,
+                          [&](const StudyFrame&, const Film& film) { films[b].push_back(film); }, &stats);
+    maps[b] = run_study(scene, accel, camera, frames, o, {}, &map_stats);
+    EXPECT_EQ(stats.sun_only_shading, b == 0) << "budget " << b;
+    EXPECT_EQ(stats.kept_surfaces, b < 2) << "budget " << b;
+    EXPECT_EQ(map_stats.shaded_frames, b == 2) << "budget " << b;  // no records: the map needs shaded frames
+  }
+  for (int b = 1; b < 3; ++b) {
+    ASSERT_EQ(films[b].size(), films[0].size());
+    for (size_t k = 0; k < films[0].size(); ++k) EXPECT_EQ(first_difference(films[b][k], films[0][k]), "") << b << " " << k;
+    EXPECT_EQ(counts[b].sunlit, counts[0].sunlit);
+    EXPECT_EQ(maps[b].sunlit, counts[0].sunlit);
+  }
+  EXPECT_EQ(maps[0].sunlit, counts[0].sunlit);
+}
+
 TEST(Study, SunShadowRaysAreTheShadingsShadowRays) {
   // The study's cached shadow-ray starts give, for any direction of a distant light, the very ray shadow_ray()
   // gives from the full surface record: on the smooth sphere (lifted origins) and the double-sided ground seen
