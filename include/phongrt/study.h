@@ -217,7 +217,7 @@ class FrameWriter {
 };
 
 struct StudyStats {
-  double trace_seconds = 0.0;    ///< primary hits, once
+  double trace_seconds = 0.0;    ///< primary hits and what every frame shares (the cache), once
   double frames_seconds = 0.0;   ///< shading and shadow rays of every frame (sink calls excluded)
   double sink_seconds = 0.0;     ///< time spent in the frame sink (writing images)
   uint64_t primary_rays = 0;
