@@ -1,8 +1,9 @@
 // study_bench — what a sun study saves: a study of N time steps (primary hits traced once, then only the sun's
 // shading and shadow rays per step) against N single renders of the same scene, image size, sun and AOVs.
-// The two are measured side by side, alternating, several times; medians are reported, because the machine is
-// shared and noisy. Image writing is excluded from both, then measured with it (`--writing`). `--smoke` runs
-// it tiny, for the test suite.
+// The two are measured side by side, alternating, several times; medians of wall and CPU time are reported,
+// because the machine is shared and noisy. Image writing is excluded from both, then measured with it
+// (`--writing`), the same files and writer on both sides: each write in its turn, then on FrameWriter's
+// threads. `--only SIDE` runs one side (for a profiler); `--smoke` runs it tiny, for the test suite.
 #include "bench_scenes.h"
 
 #include "phongrt/accel.h"
@@ -19,7 +20,9 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <sys/resource.h>
@@ -53,6 +56,7 @@ struct Settings {
   int shadow_samples = 16;
   bool all_aovs = true;
   bool writing = false;
+  std::string only;  // run one side only (for profiling): renders, renders_lean, study_frames, study_map
 };
 
 Scene load(const std::string& name) {
@@ -107,18 +111,19 @@ int run(const Settings& s) {
   for (const Light& light : scene.lights) names.push_back(light.name);
   OutputOptions output;
   output.light_layer_names = light_layer_names(names);
-  const auto write_frame = [&](const StudyFrame& f, const Film& film) {
-    write_image((dir / study_frame_path("frame_{timestamp}.exr", f)).string(), film, output);
-  };
   const StudyFrameSink keep_frames = [](const StudyFrame&, const Film&) {};  // shaded, not written
 
   enum Side { renders, renders_lean, study_frames_side, study_map, count_ };
-  std::vector<double> t[count_], cpu[count_], trace_t, build_t, study_write_t, renders_write_t;
+  std::vector<double> t[count_], cpu[count_], trace_t, build_t;
+  std::vector<double> study_write_t[2], renders_write_t[2], study_write_cpu[2], renders_write_cpu[2];  // [overlapped]
+  const int writer_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   for (int rep = 0; rep <= s.reps; ++rep) {  // rep 0 warms caches, page tables and thread pools: dropped
     const bool keep = rep > 0;
     // Rotate which side goes first, so a slow phase of the shared machine does not fall on one side only.
     for (int k = 0; k < count_; ++k) {
       const Side side = static_cast<Side>((k + rep) % count_);
+      static const char* const side_names[] = {"renders", "renders_lean", "study_frames", "study_map"};
+      if (!s.only.empty() && s.only != side_names[side]) continue;
       const auto start = Clock::now();
       const double cpu_start = cpu_seconds();
       Film film;  // reused across one side's frames, as a study reuses its own
@@ -151,18 +156,39 @@ int run(const Settings& s) {
       build_t.push_back(seconds_since(start));
     }
     if (s.writing && keep) {
-      auto start = Clock::now();
-      SunHoursCounts counts = run_study(scene, accel, camera, frames, options, write_frame);
-      write_sun_hours_exr((dir / "sun_hours.exr").string(), counts);
-      write_sun_hours_png((dir / "sun_hours.png").string(), counts);
-      study_write_t.push_back(seconds_since(start));
-      start = Clock::now();
-      Film film;
-      for (const StudyFrame& f : frames) {
-        render_frame(f, options.render, film);
-        write_frame(f, film);
+      // Like with like: the same frames, files and writer on both sides; first each frame written in its turn on
+      // the rendering thread (as separate `phongrt render` runs write), then handed to writer threads while the
+      // next frames render (what `phongrt study` does), which the renders get too.
+      for (int overlapped = 0; overlapped < 2; ++overlapped) {
+        std::unique_ptr<FrameWriter> writer;
+        const auto write = [&](const StudyFrame& f, const Film& film) {
+          const std::string path = (dir / study_frame_path("frame_{timestamp}.exr", f)).string();
+          if (!writer) return write_image(path, film, output);
+          writer->write(film, [path, &output](const Film& copy) { write_image(path, copy, output); });
+        };
+        for (int k = 0; k < 2; ++k) {
+          const bool study_side = (k + rep) % 2 == 0;  // alternate which goes first
+          if (overlapped) writer = std::make_unique<FrameWriter>(writer_threads, writer_threads + 1);
+          const auto start = Clock::now();
+          const double cpu_start = cpu_seconds();
+          if (study_side) {
+            const SunHoursCounts counts = run_study(scene, accel, camera, frames, options, write);
+            if (writer) writer->finish();
+            write_sun_hours_exr((dir / "sun_hours.exr").string(), counts);
+            write_sun_hours_png((dir / "sun_hours.png").string(), counts);
+          } else {
+            Film film;
+            for (const StudyFrame& f : frames) {
+              render_frame(f, options.render, film);
+              write(f, film);
+            }
+            if (writer) writer->finish();
+          }
+          (study_side ? study_write_t : renders_write_t)[overlapped].push_back(seconds_since(start));
+          (study_side ? study_write_cpu : renders_write_cpu)[overlapped].push_back(cpu_seconds() - cpu_start);
+          writer.reset();
+        }
       }
-      renders_write_t.push_back(seconds_since(start));
     }
   }
   if (s.writing) fs::remove_all(dir);
@@ -175,6 +201,9 @@ int run(const Settings& s) {
              s.sun_diameter_deg > 0 ? s.shadow_samples : 1, s.all_aovs ? "all but occluder" : "visibility-only",
              tbb::this_task_arena::max_concurrency(), Accel::native_packet_width(), s.reps);
   const auto cpu_ratio = [&](Side study, Side base) { return median(cpu[study]) / median(cpu[base]); };
+  fmt::print("CPU seconds (medians): renders {:.3f}, renders with the visibility AOV only {:.3f}, study with frames "
+             "{:.3f}, study map only {:.3f}\n",
+             median(cpu[renders]), median(cpu[renders_lean]), median(cpu[study_frames_side]), median(cpu[study_map]));
   fmt::print("| {} steps | {} renders | study | study / renders | CPU-time ratio |\n|---|---:|---:|---:|---:|\n", s.steps,
              s.steps);
   fmt::print("| frames shaded (AOVs as above), no writing | {:.3f} s | {:.3f} s | {:.3f} | {:.3f} |\n", r, sf, sf / r,
@@ -185,8 +214,17 @@ int run(const Settings& s) {
   fmt::print("| sun-hours map only, renders each building the BVH ({:.3f} s) | {:.3f} s | {:.3f} s | {:.3f} | |\n", build,
              r_lean + s.steps * build, sm, sm / (r_lean + s.steps * build));
   if (s.writing) {
-    const double sw = median(study_write_t), rw = median(renders_write_t);
-    fmt::print("| frames shaded and written as EXR | {:.3f} s | {:.3f} s (and the map) | {:.3f} |\n", rw, sw, sw / rw);
+    for (int overlapped = 0; overlapped < 2; ++overlapped) {
+      const double sw = median(study_write_t[overlapped]), rw = median(renders_write_t[overlapped]);
+      fmt::print("| frames shaded and written as EXR, {} | {:.3f} s | {:.3f} s (and the map) | {:.3f} | {:.3f} |\n",
+                 overlapped ? fmt::format("on {} writer threads while the next frames render (FrameWriter, both sides)",
+                                          writer_threads)
+                            : std::string("each in its turn on the rendering thread (both sides)"),
+                 rw, sw, sw / rw, median(study_write_cpu[overlapped]) / median(renders_write_cpu[overlapped]));
+    }
+    fmt::print("| `phongrt study` (writer threads) against renders writing in turn (separate `phongrt render` runs) | "
+               "{:.3f} s | {:.3f} s | {:.3f} | |\n",
+               median(renders_write_t[0]), median(study_write_t[1]), median(study_write_t[1]) / median(renders_write_t[0]));
   }
   return 0;
 }
@@ -210,6 +248,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("!--visibility-only", s.all_aovs, "Only the beauty and the sun's visibility (no other AOVs)");
   app.add_flag("--writing", s.writing, "Also measure with each frame's EXR written");
+  app.add_option("--only", s.only, "Run one side only, for a profiler: renders, renders_lean, study_frames or study_map");
   app.add_flag("--smoke", smoke, "Tiny run (for the test suite)");
   CLI11_PARSE(app, argc, argv);
   if (smoke) {
