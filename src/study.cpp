@@ -326,16 +326,7 @@ SunShadowStart sun_shadow_start(const SurfacePoint& sp, ShadingMode mode) {
   // shadow_ray_origin() (surface.cpp) with the light's side left open: the lift, its guard and the offset's
   // length do not depend on the light.
   SunShadowStart start;
-  start.lifted = sp.position;
-  if (sp.shading_normal != sp.geometric_normal) {
-    Vec3 lifted(0.0f);
-    for (int i = 0; i < 3; ++i) {
-      const Vec3 n = sp.vertex_normal[i];
-      const float below = std::min(0.0f, glm::dot(sp.position - sp.vertex_position[i], n));
-      lifted += sp.barycentric[i] * (sp.position - below * n);
-    }
-    if (glm::dot(lifted - sp.position, sp.geometric_normal) > 0.0f) start.lifted = lifted;
-  }
+  start.lifted = lifted_position(sp);
   start.offset = shadow_offset(sp) * sp.geometric_normal;
   start.geometric_normal = sp.geometric_normal;
   start.facing_normal = mode_normal(sp, mode);

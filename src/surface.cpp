@@ -182,22 +182,23 @@ float shadow_offset(const SurfacePoint& sp) {
   return std::max(magnitude * kRelativeShadowOffset, 1e-30f);
 }
 
-Vec3 shadow_ray_origin(const SurfacePoint& sp, Vec3 to_light) {
+Vec3 lifted_position(const SurfacePoint& sp) {
   // Terminator fix: lift P onto the curved surface the vertex normals describe — the blend of P's
   // projections onto each vertex's tangent plane, taken only where P lies below that plane.
-  Vec3 p = sp.position;
-  if (sp.shading_normal != sp.geometric_normal) {
-    Vec3 lifted(0.0f);
-    for (int i = 0; i < 3; ++i) {
-      const Vec3 n = sp.vertex_normal[i];
-      const float below = std::min(0.0f, glm::dot(sp.position - sp.vertex_position[i], n));
-      lifted += sp.barycentric[i] * (sp.position - below * n);
-    }
-    // Lifting only helps on the side the smooth normals face; never move to the far side.
-    if (glm::dot(lifted - sp.position, sp.geometric_normal) > 0.0f) p = lifted;
+  if (sp.shading_normal == sp.geometric_normal) return sp.position;
+  Vec3 lifted(0.0f);
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 n = sp.vertex_normal[i];
+    const float below = std::min(0.0f, glm::dot(sp.position - sp.vertex_position[i], n));
+    lifted += sp.barycentric[i] * (sp.position - below * n);
   }
+  // Lifting only helps on the side the smooth normals face; never move to the far side.
+  return glm::dot(lifted - sp.position, sp.geometric_normal) > 0.0f ? lifted : sp.position;
+}
+
+Vec3 shadow_ray_origin(const SurfacePoint& sp, Vec3 to_light) {
   const float side = glm::dot(sp.geometric_normal, to_light) >= 0.0f ? 1.0f : -1.0f;
-  return p + (side * shadow_offset(sp)) * sp.geometric_normal;
+  return lifted_position(sp) + (side * shadow_offset(sp)) * sp.geometric_normal;
 }
 
 }  // namespace phongrt

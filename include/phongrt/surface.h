@@ -65,6 +65,10 @@ float surface_alpha(const Scene& scene, const Instance& instance, uint32_t primi
 /// ("Hacking the Shadow Terminator", Ray Tracing Gems II, 2021).
 Vec3 shadow_ray_origin(const SurfacePoint& sp, Vec3 to_light);
 
+/// Where shadow_ray_origin() starts before its offset: the position lifted onto the curved surface the vertex
+/// normals describe (the terminator correction), or the position itself on a flat-shaded triangle.
+Vec3 lifted_position(const SurfacePoint& sp);
+
 /// The offset shadow_ray_origin() applies along the geometric normal.
 float shadow_offset(const SurfacePoint& sp);
 
