@@ -100,9 +100,10 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfacePoint* s
   }
 }
 
-// One light's unshadowed contribution (sampled with u[lane]) for the active lanes, into c[lane]; `uniform`
-// (optional) is the light's sample when it is the same from every point (is_uniform).
-void illuminate_lanes(int lanes, const int32_t* active, const SurfacePoint* sp, EvaluationLanes& ev,
+// One light's unshadowed contribution (sampled with u[lane]) for the active lanes of `lanes` (≤ kMaxLanes), into
+// c[lane]; `uniform` (optional) is the light's sample when it is the same from every point (is_uniform).
+template <int lanes>
+void illuminate_lanes(const int32_t* active, const SurfacePoint* sp, EvaluationLanes& ev,
                       LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
                       ShadingMode mode, LightContribution* c) {
   // The light as seen from each lane's point `p`, into sample[lane].
@@ -111,7 +112,7 @@ void illuminate_lanes(int lanes, const int32_t* active, const SurfacePoint* sp, 
     for (int lane = 0; lane < lanes; ++lane) sample[lane] = *uniform;
   };
   ReflectionLanesResult result;
-  LightSample sample[kMaxLanes];
+  LightSample sample[lanes];  // sized by the template: illuminate() initialises one, not 16
   for (int e = 0; e < ev.points; ++e) {
     sample_at(ev.position[e], sample);
     for (int lane = 0; lane < lanes; ++lane) {
@@ -134,10 +135,12 @@ void illuminate_lanes(int lanes, const int32_t* active, const SurfacePoint* sp, 
     }
   }
   if (mode != ShadingMode::phong) {  // the light as seen from the hit itself
-    Vec3 position[kMaxLanes];
+    Vec3 position[lanes];
     for (int lane = 0; lane < lanes; ++lane) position[lane] = active[lane] ? sp[lane].position : Vec3(0.0f);
     sample_at(position, sample);
-    for (int lane = 0; lane < lanes; ++lane) c[lane].at_hit = sample[lane];
+    for (int lane = 0; lane < lanes; ++lane) {
+      if (active[lane]) c[lane].at_hit = sample[lane];
+    }
   }
   for (int lane = 0; lane < lanes; ++lane) {
     if (!active[lane]) continue;
@@ -152,7 +155,26 @@ void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Li
   const int32_t active = -1;
   EvaluationLanes ev;
   prepare_evaluations(1, &active, &sp, &params, viewer, mode, ev);
-  illuminate_lanes(1, &active, &sp, ev, params.normalization, light, nullptr, &u, mode, &c);
+  illuminate_lanes<1>(&active, &sp, ev, params.normalization, light, nullptr, &u, mode, &c);
+}
+
+void illuminate_packet(int lanes, const SurfacePoint* sp, const ReflectionParams* params, const Light& light,
+                       const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
+  lanes = std::clamp(lanes, 0, kMaxLanes);
+  if (lanes == 0) return;
+  int32_t active[kMaxLanes] = {};
+  for (int lane = 0; lane < lanes; ++lane) active[lane] = -1;
+  EvaluationLanes ev;
+  prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
+  // A directional light without a disc is sampled once (as shade_packet does: the sample ignores P and u).
+  LightSample uniform_sample;
+  const LightSample* uniform = nullptr;
+  if (is_uniform(light)) {
+    uniform_sample = sample_light(light, Vec3(0.0f), Vec2(0.5f));
+    uniform = &uniform_sample;
+  }
+  // All lanes share one normalisation in a packet (reflection_params copies the options').
+  illuminate_lanes<kMaxLanes>(active, sp, ev, params[0].normalization, light, uniform, u, mode, c);
 }
 
 int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }
@@ -275,8 +297,8 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           u[lane] = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
                                         batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
         }
-        illuminate_lanes(W, batch.active.lanes, batch.surface, evaluations, options.normalization, light, uniform, u,
-                         options.mode, c);
+        illuminate_lanes<W>(batch.active.lanes, batch.surface, evaluations, options.normalization, light, uniform, u,
+                            options.mode, c);
         for (int lane = 0; lane < W; ++lane) {
           if (!batch.active.lanes[lane]) continue;
           const SurfacePoint& sp = batch.surface[lane];

@@ -699,6 +699,21 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
       // The hard sun's light where it arrives, in the same order (apart from the sums: none lives across the
       // calls).
       if (sun.enabled && !soft) {
+        // The sunlit samples in packets of up to kMaxLanes, evaluated lane-parallel (illuminate_packet).
+        SurfacePoint lane_surface[kMaxLanes];
+        ReflectionParams lane_params[kMaxLanes];
+        Vec2 lane_u[kMaxLanes];
+        uint32_t lane_shadow[kMaxLanes];
+        int filled = 0;
+        const auto evaluate = [&] {
+          LightContribution contribution[kMaxLanes];
+          illuminate_packet(filled, lane_surface, lane_params, sun, lane_u, viewer, mode, contribution);
+          for (int lane = 0; lane < filled; ++lane) {
+            shadow[lane_shadow[lane]].diffuse = contribution[lane].diffuse;
+            shadow[lane_shadow[lane]].specular = contribution[lane].specular;
+          }
+          filled = 0;
+        };
         size_t c = first_cached[0];
         e = 0;
         for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
@@ -709,25 +724,27 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
                 const size_t i = pixel * spp + s;
                 if (!cache.covered[i]) continue;
                 const CachedSample& cs = cache.samples[c];
-                if (phong) {
-                  at.position = cache.position[c];
-                  at.shading_normal = cs.start.facing_normal;
-                  at.geometric_normal = cs.start.geometric_normal;
-                }
-                const ReflectionParams& params = cache.constants[cache.constants_of[c]].params;
                 for (int j = 0; j < rays; ++j, ++e) {
-                  ShadowSample& ss = shadow[e];
-                  if (!ss.visible) continue;
-                  LightContribution contribution;
-                  illuminate(phong ? at : hits.surfaces[i], params, sun, ss.u, viewer, mode, contribution);
-                  ss.diffuse = contribution.diffuse;
-                  ss.specular = contribution.specular;
+                  if (!shadow[e].visible) continue;
+                  SurfacePoint& lane_sp = lane_surface[filled];
+                  if (phong) {
+                    lane_sp.position = cache.position[c];
+                    lane_sp.shading_normal = cs.start.facing_normal;
+                    lane_sp.geometric_normal = cs.start.geometric_normal;
+                  } else {
+                    lane_sp = hits.surfaces[i];
+                  }
+                  lane_params[filled] = cache.constants[cache.constants_of[c]].params;
+                  lane_u[filled] = shadow[e].u;
+                  lane_shadow[filled] = e;
+                  if (++filled == kMaxLanes) evaluate();
                 }
                 ++c;
               }
             }
           }
         }
+        if (filled) evaluate();
       }
 
       // The pixels' sums, row by row, into the film.

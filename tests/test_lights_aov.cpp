@@ -339,5 +339,51 @@ TEST(LightsAov, SplitLightImagesAndSidecarDescribeTheRender) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(LightsAov, IlluminatePacketGivesEachLanesIlluminate) {
+  // 13 hits on a smooth sphere (one packet, three lanes short of full), each with its own material values,
+  // under a point light and a spot: the lane-parallel evaluation must give every lane's illuminate() bit
+  // for bit, in each shading mode.
+  Scene scene;
+  scene.materials.push_back(test::plain_material(Color(0.5f), Color(0.3f)));
+  add_mesh_object(scene, make_icosphere(2, 1.0f), Mat4(1.0f), "ball");
+  Viewer viewer;
+  viewer.eye = Vec3(0.0f, 0.5f, 4.0f);
+  constexpr int kLanes = 13;
+  SurfacePoint sp[kLanes];
+  ReflectionParams params[kLanes];
+  Vec2 u[kLanes];
+  const uint32_t triangles = scene.meshes[0].triangle_count();
+  for (int i = 0; i < kLanes; ++i) {
+    const uint32_t primitive = (37u * static_cast<uint32_t>(i) + 5u) % triangles;
+    make_surface_point(scene, 0, primitive, Vec2(0.2f + 0.05f * static_cast<float>(i % 4), 0.3f), Vec3(0, 0, -1), sp[i]);
+    params[i].kd = Color(0.1f + 0.05f * static_cast<float>(i), 0.4f, 0.7f);
+    params[i].ks = Color(0.5f);
+    params[i].shininess = 4.0f + 9.0f * static_cast<float>(i);
+    params[i].model = i % 3 ? ReflectionModel::blinn_phong : ReflectionModel::phong;
+    u[i] = Vec2(0.5f);
+  }
+  Light lamp;
+  lamp.shape = PointLight{Vec3(2.0f, 3.0f, 2.5f), 0.0f};
+  Light spot;
+  spot.shape = SpotLight{Vec3(0.0f, 4.0f, 1.0f), Vec3(0.0f, -1.0f, -0.2f), 0.2f, 0.7f};
+  int lit = 0;
+  for (const Light* light : {&lamp, &spot}) {
+    for (const ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
+      LightContribution packet[kLanes];
+      illuminate_packet(kLanes, sp, params, *light, u, viewer, mode, packet);
+      for (int i = 0; i < kLanes; ++i) {
+        LightContribution alone;
+        illuminate(sp[i], params[i], *light, u[i], viewer, mode, alone);
+        EXPECT_EQ(packet[i].diffuse, alone.diffuse) << "lane " << i;
+        EXPECT_EQ(packet[i].specular, alone.specular) << "lane " << i;
+        EXPECT_EQ(packet[i].at_hit.to_light, alone.at_hit.to_light) << "lane " << i;
+        EXPECT_EQ(packet[i].facing, alone.facing) << "lane " << i;
+        lit += alone.diffuse.g > 0.0f ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(lit, 10);  // the lanes are not all dark
+}
+
 }  // namespace
 }  // namespace phongrt

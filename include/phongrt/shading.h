@@ -52,6 +52,11 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
 void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
                 const Viewer& viewer, ShadingMode mode, LightContribution& c);
 
+/// illuminate() for `lanes` (≤ 16) hits at once, lane-parallel as shade_packet evaluates them (the same values
+/// as one illuminate() each); every lane's params must have the same normalization.
+void illuminate_packet(int lanes, const SurfacePoint* sp, const ReflectionParams* params, const Light& light,
+                       const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c);
+
 /// The shading normal the mode uses at the hit itself (face normal for flat shading).
 inline Vec3 mode_normal(const SurfacePoint& sp, ShadingMode mode) {
   return mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;
