@@ -133,19 +133,45 @@ float spot_cone_factor(const SpotLight& spot, float cos_theta) {
   return t * t;
 }
 
-LightSample sample_light(const Light& light, Vec3 point, Vec2 u) {
-  return std::visit(Sampler{light, point, u}, light.shape);
+void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
+                        LightSampleLanes& out) {
+  lanes = std::clamp(lanes, 0, kMaxLanes);
+  const auto put = [&out](int lane, const LightSample& sample) {
+    for (int c = 0; c < 3; ++c) out.to_light[c][lane] = sample.to_light[c], out.radiance[c][lane] = sample.radiance[c];
+    out.distance[lane] = sample.distance;
+  };
+  const auto* p = std::get_if<PointLight>(&light.shape);
+  if (!p || !(p->radius <= 0.0f)) {  // (the lane-parallel case is the Sampler's radius test)
+    std::visit(
+        [&](const auto& shape) {
+          for (int lane = 0; lane < lanes; ++lane) {
+            if (active[lane]) put(lane, Sampler{light, point[lane], u[lane]}(shape));
+          }
+        },
+        light.shape);
+    return;
+  }
+  // A point light without extent, lane-parallel: toward() with the same operations in the same order.
+  const Color emitted = light.color * light.intensity;
+  for (int lane = 0; lane < lanes; ++lane) {
+    if (!active[lane]) continue;
+    const float ox = p->position.x - point[lane].x, oy = p->position.y - point[lane].y, oz = p->position.z - point[lane].z;
+    const float distance = std::sqrt(ox * ox + oy * oy + oz * oz);  // glm::length
+    const bool away = distance > 0.0f;
+    out.to_light[0][lane] = away ? ox / distance : 0.0f;
+    out.to_light[1][lane] = away ? oy / distance : 1.0f;
+    out.to_light[2][lane] = away ? oz / distance : 0.0f;
+    out.distance[lane] = distance;
+    const float falloff = distance_attenuation(light.attenuation, distance, light.range);
+    for (int c = 0; c < 3; ++c) out.radiance[c][lane] = emitted[c] * falloff;
+  }
 }
 
-void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
-                        LightSample* out) {
-  std::visit(
-      [&](const auto& shape) {
-        for (int lane = 0; lane < lanes; ++lane) {
-          if (active[lane]) out[lane] = Sampler{light, point[lane], u[lane]}(shape);
-        }
-      },
-      light.shape);
+LightSample sample_light(const Light& light, Vec3 point, Vec2 u) {
+  const int32_t active = -1;
+  LightSampleLanes one;
+  sample_light_lanes(light, 1, &active, &point, &u, one);
+  return one.sample(0);
 }
 
 bool is_area_light(const Light& light) {

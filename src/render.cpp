@@ -1,5 +1,5 @@
 // render.cpp — the render loop: tiles over TBB; in each tile, blocks of W pixels traced as one packet per
-// pixel sample; hits become SurfacePoints, are shaded by shade_packet, and accumulate into the Film.
+// pixel sample; hits become SurfaceLanes, are shaded by shade_packet, and accumulate into the Film.
 #include "phongrt/render.h"
 
 #include "phongrt/error.h"
@@ -128,7 +128,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
 
   RayPacket<W> packet;
-  ShadingBatch<W> batch;
+  ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
   ShadedBatch<W> shaded;
   shaded.lights = per_light ? scratch.light_results.data() : nullptr;
 
@@ -170,22 +170,15 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
           return (static_cast<size_t>(batch.pixel_y[lane]) * options.width + batch.pixel_x[lane]) * spp + s;
         };
 
-        // Hits become surface points, exactly once each (or come cached); prefetching first overlaps the
-        // lanes' cache misses.
+        // Hits become surface records, exactly once each (or come cached).
         for (int lane = 0; lane < W; ++lane) {
           batch.active.lanes[lane] = active.lanes[lane] && hit[lane].instance != kNoId ? -1 : 0;
         }
         if (job.hits && !job.hits->surfaces.empty()) {
           for (int lane = 0; lane < W; ++lane) {
-            if (batch.active.lanes[lane]) batch.surface[lane] = job.hits->surfaces[sample_index(lane)];
+            if (batch.active.lanes[lane]) batch.surface.set(lane, job.hits->surfaces[sample_index(lane)]);
           }
         } else {
-          for (int lane = 0; lane < W; ++lane) {
-            if (batch.active.lanes[lane]) prefetch_surface(scene, hit[lane].instance, hit[lane].primitive, 0);
-          }
-          for (int lane = 0; lane < W; ++lane) {
-            if (batch.active.lanes[lane]) prefetch_surface(scene, hit[lane].instance, hit[lane].primitive, 1);
-          }
           uint32_t instance[W], primitive[W];
           Vec2 bary[W];
           Vec3 direction[W];
@@ -201,7 +194,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
             if (!active.lanes[lane]) continue;
             job.record->hits[sample_index(lane)] = hit[lane];
             if (batch.active.lanes[lane] && !job.record->surfaces.empty()) {
-              job.record->surfaces[sample_index(lane)] = batch.surface[lane];
+              job.record->surfaces[sample_index(lane)] = batch.surface.point(lane);
             }
           }
           continue;
@@ -237,14 +230,14 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
           if (d < scratch.centre_distance[tp]) {
             scratch.centre_distance[tp] = d;
             const size_t p = film.index(px, py);
-            const SurfacePoint* sp = covered ? &batch.surface[lane] : nullptr;
-            if (aovs.has(Aov::normal)) film.normal[p] = sp ? sp->shading_normal : Vec3(0.0f);
-            if (aovs.has(Aov::position)) film.position[p] = sp ? sp->position : Vec3(0.0f);
+            const SurfaceLanes& sp = batch.surface;
+            if (aovs.has(Aov::normal)) film.normal[p] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
+            if (aovs.has(Aov::position)) film.position[p] = covered ? sp.position_at(lane) : Vec3(0.0f);
             // Camera rays have camera-space z = −1, so the hit distance t is the depth along −Z.
-            if (aovs.has(Aov::depth)) film.depth[p] = sp ? hit[lane].t : std::numeric_limits<float>::infinity();
-            if (aovs.has(Aov::object_id)) film.object_id[p] = sp ? sp->object : kNoId;
-            if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = sp ? sp->primitive : kNoId;
-            if (aovs.has(Aov::material_id)) film.material_id[p] = sp ? sp->material : kNoId;
+            if (aovs.has(Aov::depth)) film.depth[p] = covered ? hit[lane].t : std::numeric_limits<float>::infinity();
+            if (aovs.has(Aov::object_id)) film.object_id[p] = covered ? sp.object[lane] : kNoId;
+            if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
+            if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
           }
         }
       }

@@ -58,30 +58,31 @@ struct EvaluationLanes {
   ReflectionLanes in[3];
 };
 
-void prepare_evaluations(int lanes, const int32_t* active, const SurfacePoint* sp, const ReflectionParams* lane_params,
+void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* lane_params,
                          const Viewer& viewer, ShadingMode mode, EvaluationLanes& ev) {
   const ReflectionParams none{Color(0.0f), Color(0.0f), 0.0f};
   ev.points = mode == ShadingMode::gouraud ? 3 : 1;
   for (int e = 0; e < ev.points; ++e) {
     ReflectionLanes& in = ev.in[e];
+    // Where the mode evaluates, as arrays: flat shading's centroid is formed per lane below.
+    const float (*point)[kMaxLanes] = mode == ShadingMode::gouraud ? sp.vertex_position[e] : sp.position;
+    const float (*normal)[kMaxLanes] = mode == ShadingMode::gouraud ? sp.vertex_normal[e]
+                                       : mode == ShadingMode::flat  ? sp.geometric_normal
+                                                                    : sp.shading_normal;
     for (int lane = 0; lane < lanes; ++lane) {
       Vec3 p(0.0f), n(0.0f);  // inactive lanes: zeros, which reflect nothing
       float weight = 0.0f;
       if (active[lane]) {
-        const SurfacePoint& s = sp[lane];
-        switch (mode) {
-          case ShadingMode::phong:
-            p = s.position, n = s.shading_normal, weight = 1.0f;
-            break;
-          case ShadingMode::flat:
-            p = (s.vertex_position[0] + s.vertex_position[1] + s.vertex_position[2]) / 3.0f;
-            n = s.geometric_normal, weight = 1.0f;
-            break;
-          case ShadingMode::gouraud:
-            // The unshadowed model at each vertex (its position, normal and view direction), blended.
-            p = s.vertex_position[e], n = s.vertex_normal[e], weight = s.barycentric[e];
-            break;
+        if (mode == ShadingMode::flat) {
+          for (int c = 0; c < 3; ++c) {
+            p[c] = (sp.vertex_position[0][c][lane] + sp.vertex_position[1][c][lane] + sp.vertex_position[2][c][lane]) / 3.0f;
+          }
+        } else {
+          p = Vec3(point[0][lane], point[1][lane], point[2][lane]);
         }
+        n = Vec3(normal[0][lane], normal[1][lane], normal[2][lane]);
+        // Gouraud: the unshadowed model at each vertex (its position, normal and view direction), blended.
+        weight = mode == ShadingMode::gouraud ? sp.barycentric[e][lane] : 1.0f;
       }
       const Vec3 to_viewer = active[lane] ? viewer.to_viewer(p) : Vec3(0.0f);
       const ReflectionParams& params = active[lane] ? lane_params[lane] : none;
@@ -100,51 +101,83 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfacePoint* s
   }
 }
 
+// One light's unshadowed contribution per lane, structure of arrays: what illuminate() gives one hit.
+struct ContributionLanes {
+  float diffuse[3][kMaxLanes], specular[3][kMaxLanes];
+  LightSampleLanes at_hit;     // the light as seen from the hit itself (where the shadow ray goes)
+  int32_t facing[kMaxLanes];  // the light is on the side the mode's normal faces
+
+  Color diffuse_at(int lane) const { return {diffuse[0][lane], diffuse[1][lane], diffuse[2][lane]}; }
+  Color specular_at(int lane) const { return {specular[0][lane], specular[1][lane], specular[2][lane]}; }
+  LightContribution contribution(int lane) const {
+    LightContribution c;
+    c.diffuse = diffuse_at(lane);
+    c.specular = specular_at(lane);
+    c.at_hit = at_hit.sample(lane);
+    c.facing = facing[lane] != 0;
+    return c;
+  }
+};
+
 // One light's unshadowed contribution (sampled with u[lane]) for the active lanes of `lanes` (≤ kMaxLanes), into
-// c[lane]; `uniform` (optional) is the light's sample when it is the same from every point (is_uniform).
+// `c` (inactive lanes hold zeros); `uniform` (optional) is the light's sample when it is the same from every
+// point (is_uniform).
 template <int lanes>
-void illuminate_lanes(const int32_t* active, const SurfacePoint* sp, EvaluationLanes& ev,
+void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationLanes& ev,
                       LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
-                      ShadingMode mode, LightContribution* c) {
-  // The light as seen from each lane's point `p`, into sample[lane].
-  const auto sample_at = [&](const Vec3* p, LightSample* sample) {
-    if (!uniform) return sample_light_lanes(light, lanes, active, p, u, sample);
-    for (int lane = 0; lane < lanes; ++lane) sample[lane] = *uniform;
+                      ShadingMode mode, ContributionLanes& c) {
+  // The light as seen from each lane's point `p`, into `sample`: every lane is written (inactive ones with
+  // zero radiance).
+  const auto sample_at = [&](const Vec3* p, LightSampleLanes& sample) {
+    if (uniform) {
+      for (int lane = 0; lane < lanes; ++lane) {
+        for (int k = 0; k < 3; ++k) sample.to_light[k][lane] = uniform->to_light[k], sample.radiance[k][lane] = uniform->radiance[k];
+        sample.distance[lane] = uniform->distance;
+      }
+    } else {
+      sample_light_lanes(light, lanes, active, p, u, sample);
+    }
+    for (int lane = 0; lane < lanes; ++lane) {
+      for (int k = 0; k < 3; ++k) {
+        sample.to_light[k][lane] = active[lane] ? sample.to_light[k][lane] : 0.0f;
+        sample.radiance[k][lane] = active[lane] ? sample.radiance[k][lane] : 0.0f;
+      }
+      sample.distance[lane] = active[lane] ? sample.distance[lane] : 0.0f;
+    }
   };
   ReflectionLanesResult result;
-  LightSample sample[lanes];  // sized by the template: illuminate() initialises one, not 16
+  LightSampleLanes elsewhere;  // the light at a vertex or the centroid (gouraud, flat)
   for (int e = 0; e < ev.points; ++e) {
+    LightSampleLanes& sample = mode == ShadingMode::phong ? c.at_hit : elsewhere;  // phong: at the hit itself
     sample_at(ev.position[e], sample);
-    for (int lane = 0; lane < lanes; ++lane) {
-      for (int k = 0; k < 3; ++k) ev.in[e].to_light[k][lane] = active[lane] ? sample[lane].to_light[k] : 0.0f;
-      if (mode == ShadingMode::phong && active[lane]) c[lane].at_hit = sample[lane];  // evaluated at the hit itself
+    for (int k = 0; k < 3; ++k) {
+      for (int lane = 0; lane < lanes; ++lane) ev.in[e].to_light[k][lane] = sample.to_light[k][lane];
     }
     reflect_light_lanes(lanes, normalization, ev.in[e], result);
-    for (int lane = 0; lane < lanes; ++lane) {
-      if (!active[lane]) continue;
-      const Color radiance = sample[lane].radiance;
-      const Color diffuse = Color(result.diffuse[0][lane], result.diffuse[1][lane], result.diffuse[2][lane]) * radiance;
-      const Color specular = Color(result.specular[0][lane], result.specular[1][lane], result.specular[2][lane]) * radiance;
-      if (ev.points == 1) {
-        c[lane].diffuse = diffuse, c[lane].specular = specular;
-      } else {
-        if (e == 0) c[lane].diffuse = c[lane].specular = Color(0.0f);
-        c[lane].diffuse += ev.weight[e][lane] * diffuse;
-        c[lane].specular += ev.weight[e][lane] * specular;
+    for (int k = 0; k < 3; ++k) {
+      for (int lane = 0; lane < lanes; ++lane) {
+        const float diffuse = result.diffuse[k][lane] * sample.radiance[k][lane];
+        const float specular = result.specular[k][lane] * sample.radiance[k][lane];
+        if (ev.points == 1) {
+          c.diffuse[k][lane] = diffuse, c.specular[k][lane] = specular;
+        } else {  // blended as Color sums: 0, then += weight · term per vertex
+          if (e == 0) c.diffuse[k][lane] = c.specular[k][lane] = 0.0f;
+          c.diffuse[k][lane] += ev.weight[e][lane] * diffuse;
+          c.specular[k][lane] += ev.weight[e][lane] * specular;
+        }
       }
     }
   }
   if (mode != ShadingMode::phong) {  // the light as seen from the hit itself
     Vec3 position[lanes];
-    for (int lane = 0; lane < lanes; ++lane) position[lane] = active[lane] ? sp[lane].position : Vec3(0.0f);
-    sample_at(position, sample);
-    for (int lane = 0; lane < lanes; ++lane) {
-      if (active[lane]) c[lane].at_hit = sample[lane];
-    }
+    for (int lane = 0; lane < lanes; ++lane) position[lane] = active[lane] ? sp.position_at(lane) : Vec3(0.0f);
+    sample_at(position, c.at_hit);
   }
+  const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
   for (int lane = 0; lane < lanes; ++lane) {
-    if (!active[lane]) continue;
-    c[lane].facing = glm::dot(mode_normal(sp[lane], mode), c[lane].at_hit.to_light) > 0.0f;
+    const float facing = normal[0][lane] * c.at_hit.to_light[0][lane] + normal[1][lane] * c.at_hit.to_light[1][lane] +
+                         normal[2][lane] * c.at_hit.to_light[2][lane];  // glm::dot
+    c.facing[lane] = active[lane] && facing > 0.0f ? 1 : 0;
   }
 }
 
@@ -153,12 +186,16 @@ void illuminate_lanes(const int32_t* active, const SurfacePoint* sp, EvaluationL
 void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
                 const Viewer& viewer, ShadingMode mode, LightContribution& c) {
   const int32_t active = -1;
+  SurfaceLanes one;
+  one.set(0, sp);
   EvaluationLanes ev;
-  prepare_evaluations(1, &active, &sp, &params, viewer, mode, ev);
-  illuminate_lanes<1>(&active, &sp, ev, params.normalization, light, nullptr, &u, mode, &c);
+  prepare_evaluations(1, &active, one, &params, viewer, mode, ev);
+  ContributionLanes lanes;
+  illuminate_lanes<1>(&active, one, ev, params.normalization, light, nullptr, &u, mode, lanes);
+  c = lanes.contribution(0);
 }
 
-void illuminate_packet(int lanes, const SurfacePoint* sp, const ReflectionParams* params, const Light& light,
+void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams* params, const Light& light,
                        const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
   lanes = std::clamp(lanes, 0, kMaxLanes);
   if (lanes == 0) return;
@@ -174,7 +211,9 @@ void illuminate_packet(int lanes, const SurfacePoint* sp, const ReflectionParams
     uniform = &uniform_sample;
   }
   // All lanes share one normalisation in a packet (reflection_params copies the options').
-  illuminate_lanes<kMaxLanes>(active, sp, ev, params[0].normalization, light, uniform, u, mode, c);
+  ContributionLanes out;
+  illuminate_lanes<kMaxLanes>(active, sp, ev, params[0].normalization, light, uniform, u, mode, out);
+  for (int lane = 0; lane < lanes; ++lane) c[lane] = out.contribution(lane);
 }
 
 int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }
@@ -187,11 +226,15 @@ Vec2 shadow_sample_point(const Light& light, int count, uint32_t x, uint32_t y, 
 }
 
 Ray shadow_ray(const SurfacePoint& sp, const LightSample& ls) {
+  return shadow_ray(sp.position, shadow_ray_origin(sp, ls.to_light), ls);
+}
+
+Ray shadow_ray(Vec3 position, Vec3 origin, const LightSample& ls) {
   Ray ray;
-  ray.origin = shadow_ray_origin(sp, ls.to_light);
+  ray.origin = origin;
   if (ls.distance < kInfinity) {
     // Unnormalised: t = 1 at the light's sample point.
-    ray.direction = sp.position + ls.to_light * ls.distance - ray.origin;
+    ray.direction = position + ls.to_light * ls.distance - ray.origin;
     ray.tfar = 1.0f - kShadowRayShortening;
   } else {
     ray.direction = ls.to_light;
@@ -213,9 +256,9 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   int previous = -1;  // last active lane
   for (int lane = 0; lane < W; ++lane) {
     if (!batch.active.lanes[lane]) continue;
-    const SurfacePoint& sp = batch.surface[lane];
-    const Material& material = scene.materials[sp.material];
-    if (previous >= 0 && batch.surface[previous].material == sp.material && is_uniform(material)) {
+    const uint32_t material_index = batch.surface.material[lane];
+    const Material& material = scene.materials[material_index];
+    if (previous >= 0 && batch.surface.material[previous] == material_index && is_uniform(material)) {
       params[lane] = params[previous];
       out.ambient[lane] = out.ambient[previous];
       out.emission[lane] = out.emission[previous];
@@ -225,7 +268,9 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       continue;
     }
     previous = lane;
-    const MaterialSample sample = evaluate_material(material, scene.textures, sp.uv);
+    const Vec2 uv[2] = {Vec2(batch.surface.uv[0][0][lane], batch.surface.uv[0][1][lane]),
+                        Vec2(batch.surface.uv[1][0][lane], batch.surface.uv[1][1][lane])};
+    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
     reflection_params(material, sample, options, params[lane]);
     out.ambient[lane] = ambient_reflection(sample.ka, ambient_light, options.normalization);
     out.emission[lane] = sample.emission;
@@ -241,7 +286,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       LaneMask<W> traced;
       for (int lane = 0; lane < W; ++lane) {
         if (!batch.active.lanes[lane]) continue;
-        const SurfacePoint& sp = batch.surface[lane];
+        const SurfacePoint sp = batch.surface.point(lane);
         const Vec3 n = mode_normal(sp, options.mode);
         const Vec2 u = sobol_owen_2d(batch.sample_index[lane] * options.ao_samples + j,
                                      pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane],
@@ -271,8 +316,10 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
 
   // One light loop for every light type; one packet query per light and shadow sample.
   EvaluationLanes evaluations;
+  float lifted[3][kMaxLanes], offset[kMaxLanes];  // where the lanes' shadow rays start (shadow_starts)
   if (!scene.lights.empty()) {
     prepare_evaluations(W, batch.active.lanes, batch.surface, params, context.viewer, options.mode, evaluations);
+    if (options.shadows) shadow_starts(batch.surface, W, lifted, offset);
   }
   for (size_t l = 0; l < scene.lights.size(); ++l) {
     const Light& light = scene.lights[l];
@@ -287,12 +334,14 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         uniform_sample = sample_light(light, Vec3(0.0f), Vec2(0.5f));
         uniform = &uniform_sample;
       }
+      const bool area = is_area_light(light);
+      Vec2 u[W];
+      for (int lane = 0; lane < W; ++lane) u[lane] = Vec2(0.5f);  // what shadow_sample_point gives a light without extent
       for (int j = 0; j < samples; ++j) {
         RayPacket<W> rays;
         LaneMask<W> traced;
-        LightContribution c[W];
-        Vec2 u[W];
-        for (int lane = 0; lane < W; ++lane) {
+        ContributionLanes c;
+        for (int lane = 0; area && lane < W; ++lane) {
           if (!batch.active.lanes[lane]) continue;
           u[lane] = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
                                         batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
@@ -300,11 +349,13 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         illuminate_lanes<W>(batch.active.lanes, batch.surface, evaluations, options.normalization, light, uniform, u,
                             options.mode, c);
         for (int lane = 0; lane < W; ++lane) {
-          if (!batch.active.lanes[lane]) continue;
-          const SurfacePoint& sp = batch.surface[lane];
-          const bool contributes = !is_zero(c[lane].diffuse) || !is_zero(c[lane].specular);
-          if (!trace || !c[lane].facing || !(contributes || context.trace_every_light)) continue;
-          rays.set_ray(lane, shadow_ray(sp, c[lane].at_hit));
+          if (!trace || !c.facing[lane]) continue;  // (facing is 0 on inactive lanes)
+          const bool contributes = !is_zero(c.diffuse_at(lane)) || !is_zero(c.specular_at(lane));
+          if (!(contributes || context.trace_every_light)) continue;
+          const LightSample at_hit = c.at_hit.sample(lane);
+          const Vec3 origin = shadow_ray_origin(Vec3(lifted[0][lane], lifted[1][lane], lifted[2][lane]), offset[lane],
+                                                batch.surface.geometric_normal_at(lane), at_hit.to_light);
+          rays.set_ray(lane, shadow_ray(batch.surface.position_at(lane), origin, at_hit));
           traced.lanes[lane] = -1;
           ++shadow_rays;
         }
@@ -318,10 +369,10 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         for (int lane = 0; lane < W; ++lane) {
           if (!batch.active.lanes[lane]) continue;
           LightResult& r = result[lane];
-          bool visible = c[lane].facing;
+          bool visible = c.facing[lane] != 0;
           if (!visible) {
             // Facing away: the surface itself blocks the light.
-            r.occluder = batch.surface[lane].object;
+            r.occluder = batch.surface.object[lane];
             r.occluder_distance = 0.0f;
           } else if (traced.lanes[lane]) {
             const bool blocked = context.find_occluders ? rays.hit(lane) : rays.occluded(lane);
@@ -336,8 +387,8 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
             }
           }
           if (visible) {
-            r.diffuse += c[lane].diffuse;
-            r.specular += c[lane].specular;
+            r.diffuse += c.diffuse_at(lane);
+            r.specular += c.specular_at(lane);
             r.visibility += 1.0f;
           }
         }

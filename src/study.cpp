@@ -508,7 +508,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& range) {
       std::vector<LightResult> results(lights * W);
-      ShadingBatch<W> batch;
+      ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
       ShadedBatch<W> shaded;
       shaded.lights = results.data();
       uint64_t rays = 0;
@@ -518,7 +518,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
         for (int lane = 0; lane < lanes; ++lane) {
           const CachedSample& cs = cache.samples[c0 + lane];
           batch.active.lanes[lane] = -1;
-          batch.surface[lane] = sample_surface(c0 + lane);
+          batch.surface.set(lane, sample_surface(c0 + lane));
           batch.pixel_x[lane] = cs.pixel % static_cast<uint32_t>(hits.width);
           batch.pixel_y[lane] = cs.pixel / static_cast<uint32_t>(hits.width);
           batch.sample_index[lane] = cs.sample;
@@ -700,7 +700,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
       // calls).
       if (sun.enabled && !soft) {
         // The sunlit samples in packets of up to kMaxLanes, evaluated lane-parallel (illuminate_packet).
-        SurfacePoint lane_surface[kMaxLanes];
+        SurfaceLanes lane_surface;
         ReflectionParams lane_params[kMaxLanes];
         Vec2 lane_u[kMaxLanes];
         uint32_t lane_shadow[kMaxLanes];
@@ -726,13 +726,14 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
                 const CachedSample& cs = cache.samples[c];
                 for (int j = 0; j < rays; ++j, ++e) {
                   if (!shadow[e].visible) continue;
-                  SurfacePoint& lane_sp = lane_surface[filled];
                   if (phong) {
-                    lane_sp.position = cache.position[c];
-                    lane_sp.shading_normal = cs.start.facing_normal;
-                    lane_sp.geometric_normal = cs.start.geometric_normal;
+                    for (int k = 0; k < 3; ++k) {
+                      lane_surface.position[k][filled] = cache.position[c][k];
+                      lane_surface.shading_normal[k][filled] = cs.start.facing_normal[k];
+                      lane_surface.geometric_normal[k][filled] = cs.start.geometric_normal[k];
+                    }
                   } else {
-                    lane_sp = hits.surfaces[i];
+                    lane_surface.set(filled, hits.surfaces[i]);
                   }
                   lane_params[filled] = cache.constants[cache.constants_of[c]].params;
                   lane_u[filled] = shadow[e].u;

@@ -56,36 +56,44 @@ void safe_normalize_lanes(float* x, float* y, float* z, const float* fx, const f
 }  // namespace
 
 void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance_index,
-                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfacePoint* out) {
-  // Gather, lane by lane: the triangles' world-space vertices and normals, as arrays of components.
-  // Inactive lanes hold a harmless unit triangle and are never written back.
+                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out) {
+  // Gather, lane by lane: the triangles' world-space vertices and normals, as arrays of components, and the
+  // lanes' ids and uvs. Inactive lanes hold a harmless unit triangle.
   lanes = std::clamp(lanes, 0, kMaxLanes);  // the lane arrays' size
-  float p[3][3][kMaxLanes], n[3][3][kMaxLanes], b[3][kMaxLanes], dir[3][kMaxLanes];
-  bool has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];
-  uint32_t v[kMaxLanes][3];
+  float (&p)[3][3][kMaxLanes] = out.vertex_position;
+  float (&n)[3][3][kMaxLanes] = out.vertex_normal;
+  float (&b)[3][kMaxLanes] = out.barycentric;
+  float dir[3][kMaxLanes];
+  int32_t has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
   for (int i = 0; i < kMaxLanes; ++i) {
     Vec3 pv[3] = {Vec3(0.0f), Vec3(1.0f, 0.0f, 0.0f), Vec3(0.0f, 1.0f, 0.0f)}, nv[3] = {Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
     Vec3 bi(1.0f, 0.0f, 0.0f), d(0.0f, 0.0f, -1.0f);
-    has_normals[i] = flips[i] = double_sided[i] = false;
+    Vec2 uv[2] = {Vec2(0.0f), Vec2(0.0f)};
+    uint32_t ids[5] = {0, 0, 0, 0, 0};  // instance, mesh, primitive, material, object
+    has_normals[i] = flips[i] = double_sided[i] = 0;
     if (i < lanes && active[i]) {
       const Instance& instance = scene.instances[instance_index[i]];
       const Mesh& mesh = scene.meshes[instance.mesh];
-      triangle_vertices(mesh, primitive[i], v[i]);
-      for (int k = 0; k < 3; ++k) pv[k] = mesh.positions[v[i][k]];
+      uint32_t v[3];
+      triangle_vertices(mesh, primitive[i], v);
+      for (int k = 0; k < 3; ++k) pv[k] = mesh.positions[v[k]];
       if (!instance.identity) {
         for (Vec3& pk : pv) pk = transform_point(instance.world_from_object, pk);
       }
-      has_normals[i] = !mesh.normals.empty();
+      has_normals[i] = mesh.normals.empty() ? 0 : 1;
       if (has_normals[i]) {
-        for (int k = 0; k < 3; ++k) nv[k] = mesh.normals[v[i][k]];
+        for (int k = 0; k < 3; ++k) nv[k] = mesh.normals[v[k]];
         if (!instance.identity) {
           for (Vec3& nk : nv) nk = instance.normal_from_object * nk;
         }
       }
-      flips[i] = instance.flips_winding;
-      double_sided[i] = scene.materials[mesh.material].double_sided;
+      flips[i] = instance.flips_winding ? 1 : 0;
+      double_sided[i] = scene.materials[mesh.material].double_sided ? 1 : 0;
       bi = Vec3(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y);
       d = ray_direction[i];
+      for (int set = 0; set < 2; ++set) uv[set] = interpolate_uv(mesh.uvs[set], v, bi);
+      ids[0] = instance_index[i], ids[1] = instance.mesh, ids[2] = primitive[i];
+      ids[3] = mesh.material, ids[4] = instance.object;
     }
     for (int k = 0; k < 3; ++k) {
       for (int c = 0; c < 3; ++c) {
@@ -95,11 +103,19 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
       b[k][i] = bi[k];
       dir[k][i] = d[k];
     }
+    for (int set = 0; set < 2; ++set) {
+      out.uv[set][0][i] = uv[set].x;
+      out.uv[set][1][i] = uv[set].y;
+    }
+    out.instance[i] = ids[0], out.mesh[i] = ids[1], out.primitive[i] = ids[2];
+    out.material[i] = ids[3], out.object[i] = ids[4];
   }
 
   // Position (interpolated, not t along the ray: it lies on the triangle) and the face normal from the
   // counter-clockwise winding; a mirroring transform reverses the winding.
-  float pos[3][kMaxLanes], ng[3][kMaxLanes], up[3][kMaxLanes];
+  float (&pos)[3][kMaxLanes] = out.position;
+  float (&ng)[3][kMaxLanes] = out.geometric_normal;
+  float up[3][kMaxLanes];
   for (int i = 0; i < kMaxLanes; ++i) {
     for (int c = 0; c < 3; ++c) pos[c][i] = b[0][i] * p[0][c][i] + b[1][i] * p[1][c][i] + b[2][i] * p[2][c][i];
     const float e1x = p[1][0][i] - p[0][0][i], e1y = p[1][1][i] - p[0][1][i], e1z = p[1][2][i] - p[0][2][i];
@@ -113,7 +129,7 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
   safe_normalize_lanes(ng[0], ng[1], ng[2], up[0], up[1], up[2]);
 
   // Shading normal: each vertex normal renormalised (face normal where unusable or absent), blended, renormalised.
-  float shading[3][kMaxLanes];
+  float (&shading)[3][kMaxLanes] = out.shading_normal;
   for (int k = 0; k < 3; ++k) safe_normalize_lanes(n[k][0], n[k][1], n[k][2], ng[0], ng[1], ng[2]);
   for (int i = 0; i < kMaxLanes; ++i) {
     for (int c = 0; c < 3; ++c) {
@@ -121,45 +137,76 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
     }
   }
   safe_normalize_lanes(shading[0], shading[1], shading[2], ng[0], ng[1], ng[2]);
+#pragma omp simd
   for (int i = 0; i < kMaxLanes; ++i) {
-    if (has_normals[i]) continue;
-    for (int c = 0; c < 3; ++c) shading[c][i] = n[0][c][i] = n[1][c][i] = n[2][c][i] = ng[c][i];
+    for (int c = 0; c < 3; ++c) {
+      const float face = ng[c][i];
+      const bool own = has_normals[i] != 0;
+      shading[c][i] = own ? shading[c][i] : face;
+      for (int k = 0; k < 3; ++k) n[k][c][i] = own ? n[k][c][i] : face;
+    }
   }
 
-  // Which side the viewer sees; double-sided materials turn every normal towards the viewer. Scatter.
-  for (int i = 0; i < lanes; ++i) {
-    if (!active[i]) continue;
-    const Instance& instance = scene.instances[instance_index[i]];
-    const Mesh& mesh = scene.meshes[instance.mesh];
-    Vec3 g(ng[0][i], ng[1][i], ng[2][i]);
-    bool back_face = glm::dot(g, Vec3(dir[0][i], dir[1][i], dir[2][i])) > 0.0f;
-    const bool flip = back_face && double_sided[i];
+  // Which side the viewer sees; double-sided materials turn every normal towards the viewer (a sign multiply:
+  // exact).
+  for (int i = 0; i < kMaxLanes; ++i) {
+    const int32_t back_face = ng[0][i] * dir[0][i] + ng[1][i] * dir[1][i] + ng[2][i] * dir[2][i] > 0.0f;  // glm::dot
+    const int32_t flip = back_face & double_sided[i];
     const float sign = flip ? -1.0f : 1.0f;
-    if (flip) back_face = false;
-    SurfacePoint& sp = out[i];
-    sp.position = Vec3(pos[0][i], pos[1][i], pos[2][i]);
-    sp.geometric_normal = sign * g;
-    sp.shading_normal = sign * Vec3(shading[0][i], shading[1][i], shading[2][i]);
-    sp.barycentric = Vec3(b[0][i], b[1][i], b[2][i]);
-    for (int set = 0; set < 2; ++set) sp.uv[set] = interpolate_uv(mesh.uvs[set], v[i], sp.barycentric);
-    for (int k = 0; k < 3; ++k) {
-      sp.vertex_position[k] = Vec3(p[k][0][i], p[k][1][i], p[k][2][i]);
-      sp.vertex_normal[k] = sign * Vec3(n[k][0][i], n[k][1][i], n[k][2][i]);
+    out.back_face[i] = back_face & (1 - flip);
+    out.flipped[i] = flip;
+    for (int c = 0; c < 3; ++c) {
+      ng[c][i] *= sign;
+      shading[c][i] *= sign;
+      for (int k = 0; k < 3; ++k) n[k][c][i] *= sign;
     }
-    sp.instance = instance_index[i];
-    sp.mesh = instance.mesh;
-    sp.primitive = primitive[i];
-    sp.material = mesh.material;
-    sp.object = instance.object;
-    sp.back_face = back_face;
-    sp.flipped = flip;
   }
 }
 
 void make_surface_point(const Scene& scene, uint32_t instance, uint32_t primitive, Vec2 bary, Vec3 ray_direction,
                         SurfacePoint& sp) {
   const int32_t active = -1;
-  make_surface_points(scene, 1, &active, &instance, &primitive, &bary, &ray_direction, &sp);
+  SurfaceLanes lanes;
+  make_surface_points(scene, 1, &active, &instance, &primitive, &bary, &ray_direction, lanes);
+  sp = lanes.point(0);
+}
+
+SurfacePoint SurfaceLanes::point(int lane) const {
+  SurfacePoint sp;
+  const auto vec = [lane](const float (&a)[3][kMaxLanes]) { return Vec3(a[0][lane], a[1][lane], a[2][lane]); };
+  sp.position = vec(position);
+  sp.geometric_normal = vec(geometric_normal);
+  sp.shading_normal = vec(shading_normal);
+  sp.barycentric = vec(barycentric);
+  for (int set = 0; set < 2; ++set) sp.uv[set] = Vec2(uv[set][0][lane], uv[set][1][lane]);
+  for (int k = 0; k < 3; ++k) {
+    sp.vertex_position[k] = vec(vertex_position[k]);
+    sp.vertex_normal[k] = vec(vertex_normal[k]);
+  }
+  sp.instance = instance[lane], sp.mesh = mesh[lane], sp.primitive = primitive[lane];
+  sp.material = material[lane], sp.object = object[lane];
+  sp.back_face = back_face[lane] != 0;
+  sp.flipped = flipped[lane] != 0;
+  return sp;
+}
+
+void SurfaceLanes::set(int lane, const SurfacePoint& sp) {
+  const auto put = [lane](float (&a)[3][kMaxLanes], Vec3 v) {
+    for (int c = 0; c < 3; ++c) a[c][lane] = v[c];
+  };
+  put(position, sp.position);
+  put(geometric_normal, sp.geometric_normal);
+  put(shading_normal, sp.shading_normal);
+  put(barycentric, sp.barycentric);
+  for (int set = 0; set < 2; ++set) uv[set][0][lane] = sp.uv[set].x, uv[set][1][lane] = sp.uv[set].y;
+  for (int k = 0; k < 3; ++k) {
+    put(vertex_position[k], sp.vertex_position[k]);
+    put(vertex_normal[k], sp.vertex_normal[k]);
+  }
+  instance[lane] = sp.instance, mesh[lane] = sp.mesh, primitive[lane] = sp.primitive;
+  material[lane] = sp.material, object[lane] = sp.object;
+  back_face[lane] = sp.back_face ? 1 : 0;
+  flipped[lane] = sp.flipped ? 1 : 0;
 }
 
 float surface_alpha(const Scene& scene, const Instance& instance, uint32_t primitive, Vec2 bary) {
@@ -175,30 +222,83 @@ float surface_alpha(const Scene& scene, const Instance& instance, uint32_t primi
   return alpha;
 }
 
+void shadow_starts(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes], float offset[kMaxLanes]) {
+  // The same operations in the same order as the vector forms (glm::dot sums x, y, z in order; std::max takes
+  // the first of equals), lane-parallel.
+  lanes = std::clamp(lanes, 0, kMaxLanes);
+  const auto largest = [](float a, float b) { return a < b ? b : a; };  // std::max
+#pragma omp simd
+  for (int i = 0; i < lanes; ++i) {
+    // The offset: proportional to the largest coordinate magnitude of the triangle; the floor keeps a
+    // triangle at the origin (magnitude ≈ 0 and denormal ulps) off its own plane.
+    float magnitude = 0.0f;
+    for (int k = 0; k < 3; ++k) {
+      const float m = largest(largest(std::abs(s.vertex_position[k][0][i]), std::abs(s.vertex_position[k][1][i])),
+                              std::abs(s.vertex_position[k][2][i]));
+      magnitude = k == 0 ? m : largest(magnitude, m);
+    }
+    offset[i] = largest(magnitude * kRelativeShadowOffset, 1e-30f);
+
+    // Terminator fix: lift P onto the curved surface the vertex normals describe — the blend of P's
+    // projections onto each vertex's tangent plane, taken only where P lies below that plane.
+    const float px = s.position[0][i], py = s.position[1][i], pz = s.position[2][i];
+    float lx = 0.0f, ly = 0.0f, lz = 0.0f;
+    for (int k = 0; k < 3; ++k) {
+      const float nx = s.vertex_normal[k][0][i], ny = s.vertex_normal[k][1][i], nz = s.vertex_normal[k][2][i];
+      const float d = (px - s.vertex_position[k][0][i]) * nx + (py - s.vertex_position[k][1][i]) * ny +
+                      (pz - s.vertex_position[k][2][i]) * nz;
+      const float below = d < 0.0f ? d : 0.0f;  // std::min(0, d)
+      const float w = s.barycentric[k][i];
+      lx += w * (px - below * nx);
+      ly += w * (py - below * ny);
+      lz += w * (pz - below * nz);
+    }
+    // Lifting only helps on the side the smooth normals face; never move to the far side. A flat-shaded
+    // triangle (shading normal = face normal) is not lifted.
+    const float gx = s.geometric_normal[0][i], gy = s.geometric_normal[1][i], gz = s.geometric_normal[2][i];
+    // (Bitwise & and |, not && and ||: no branches, so the loop vectorises.)
+    const bool flat = (s.shading_normal[0][i] == gx) & (s.shading_normal[1][i] == gy) & (s.shading_normal[2][i] == gz);
+    const bool up = (lx - px) * gx + (ly - py) * gy + (lz - pz) * gz > 0.0f;
+    const bool lift = !flat & up;
+    lifted[0][i] = lift ? lx : px;
+    lifted[1][i] = lift ? ly : py;
+    lifted[2][i] = lift ? lz : pz;
+  }
+}
+
+namespace {
+
+// shadow_starts() of one record.
+void shadow_start(const SurfacePoint& sp, Vec3& lifted, float& offset) {
+  SurfaceLanes one;
+  one.set(0, sp);
+  float l[3][kMaxLanes], o[kMaxLanes];
+  shadow_starts(one, 1, l, o);
+  lifted = Vec3(l[0][0], l[1][0], l[2][0]);
+  offset = o[0];
+}
+
+}  // namespace
+
 float shadow_offset(const SurfacePoint& sp) {
-  const float magnitude = std::max({max_abs_component(sp.vertex_position[0]), max_abs_component(sp.vertex_position[1]),
-                                    max_abs_component(sp.vertex_position[2])});
-  // The floor keeps a triangle at the origin (magnitude ≈ 0 and denormal ulps) off its own plane.
-  return std::max(magnitude * kRelativeShadowOffset, 1e-30f);
+  Vec3 lifted;
+  float offset;
+  shadow_start(sp, lifted, offset);
+  return offset;
 }
 
 Vec3 lifted_position(const SurfacePoint& sp) {
-  // Terminator fix: lift P onto the curved surface the vertex normals describe — the blend of P's
-  // projections onto each vertex's tangent plane, taken only where P lies below that plane.
-  if (sp.shading_normal == sp.geometric_normal) return sp.position;
-  Vec3 lifted(0.0f);
-  for (int i = 0; i < 3; ++i) {
-    const Vec3 n = sp.vertex_normal[i];
-    const float below = std::min(0.0f, glm::dot(sp.position - sp.vertex_position[i], n));
-    lifted += sp.barycentric[i] * (sp.position - below * n);
-  }
-  // Lifting only helps on the side the smooth normals face; never move to the far side.
-  return glm::dot(lifted - sp.position, sp.geometric_normal) > 0.0f ? lifted : sp.position;
+  Vec3 lifted;
+  float offset;
+  shadow_start(sp, lifted, offset);
+  return lifted;
 }
 
 Vec3 shadow_ray_origin(const SurfacePoint& sp, Vec3 to_light) {
-  const float side = glm::dot(sp.geometric_normal, to_light) >= 0.0f ? 1.0f : -1.0f;
-  return lifted_position(sp) + (side * shadow_offset(sp)) * sp.geometric_normal;
+  Vec3 lifted;
+  float offset;
+  shadow_start(sp, lifted, offset);
+  return shadow_ray_origin(lifted, offset, sp.geometric_normal, to_light);
 }
 
 }  // namespace phongrt

@@ -369,8 +369,10 @@ TEST(LightsAov, IlluminatePacketGivesEachLanesIlluminate) {
   int lit = 0;
   for (const Light* light : {&lamp, &spot}) {
     for (const ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
+      SurfaceLanes lanes;
+      for (int i = 0; i < kLanes; ++i) lanes.set(i, sp[i]);
       LightContribution packet[kLanes];
-      illuminate_packet(kLanes, sp, params, *light, u, viewer, mode, packet);
+      illuminate_packet(kLanes, lanes, params, *light, u, viewer, mode, packet);
       for (int i = 0; i < kLanes; ++i) {
         LightContribution alone;
         illuminate(sp[i], params[i], *light, u[i], viewer, mode, alone);

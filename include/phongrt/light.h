@@ -85,10 +85,26 @@ struct LightSample {
 /// the light's full intensity (so averaging the samples keeps the light's brightness).
 LightSample sample_light(const Light& light, Vec3 point, Vec2 u);
 
-/// sample_light for the lanes [0, lanes) of a packet whose `active` entry is non-zero, into out[lane]: the
-/// light's type is dispatched once for the packet rather than once per lane.
+/// sample_light's results for up to kMaxLanes points, one array per component (structure of arrays).
+struct LightSampleLanes {
+  float to_light[3][kMaxLanes];
+  float distance[kMaxLanes];
+  float radiance[3][kMaxLanes];
+
+  LightSample sample(int lane) const {
+    LightSample s;
+    s.to_light = Vec3(to_light[0][lane], to_light[1][lane], to_light[2][lane]);
+    s.distance = distance[lane];
+    s.radiance = Color(radiance[0][lane], radiance[1][lane], radiance[2][lane]);
+    return s;
+  }
+};
+
+/// sample_light for the lanes [0, lanes) of a packet whose `active` entry is non-zero, into `out` (other lanes
+/// are left as they were): the light's type is dispatched once for the packet, and a point light is sampled
+/// lane-parallel. The one implementation: sample_light is its one-lane case.
 void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
-                        LightSample* out);
+                        LightSampleLanes& out);
 
 /// True when the light has an extent and so needs several shadow samples for soft shadows.
 bool is_area_light(const Light& light);

@@ -21,6 +21,9 @@ using Color = glm::vec3;
 inline constexpr float kPi = 3.14159265358979323846f;
 inline constexpr float kInfinity = 3.402823466e+38f;  // FLT_MAX: Embree's "no upper bound"
 
+/// The widest packet shaded at once (Embree's 16-wide packets): the size of every lane array.
+inline constexpr int kMaxLanes = 16;
+
 /// Largest absolute component: the scale a float position's rounding error is proportional to.
 inline float max_abs_component(Vec3 v) {
   return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});

@@ -39,9 +39,6 @@ struct Reflection {
 /// The one-lane case of reflect_light_lanes.
 Reflection reflect_light(Vec3 normal, Vec3 to_light, Vec3 to_viewer, const ReflectionParams& params);
 
-/// The widest packet shaded at once (Embree's 16-wide packets).
-constexpr int kMaxLanes = 16;
-
 /// reflect_light's inputs for up to kMaxLanes evaluations, one array per component (structure of arrays),
 /// so that the lanes are evaluated side by side in SIMD registers.
 struct ReflectionLanes {

@@ -52,14 +52,17 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
 void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
                 const Viewer& viewer, ShadingMode mode, LightContribution& c);
 
-/// illuminate() for `lanes` (≤ 16) hits at once, lane-parallel as shade_packet evaluates them (the same values
-/// as one illuminate() each); every lane's params must have the same normalization.
-void illuminate_packet(int lanes, const SurfacePoint* sp, const ReflectionParams* params, const Light& light,
+/// illuminate() for the lanes [0, lanes) of `sp` at once, lane-parallel as shade_packet evaluates them (the same
+/// values as one illuminate() each); every lane's params must have the same normalization.
+void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams* params, const Light& light,
                        const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c);
 
 /// The shading normal the mode uses at the hit itself (face normal for flat shading).
 inline Vec3 mode_normal(const SurfacePoint& sp, ShadingMode mode) {
   return mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;
+}
+inline Vec3 mode_normal(const SurfaceLanes& sp, int lane, ShadingMode mode) {
+  return mode == ShadingMode::flat ? sp.geometric_normal_at(lane) : sp.shading_normal_at(lane);
 }
 
 /// Shadow rays per pixel sample for `light`: its shadow_samples for a light with an extent, else 1.
@@ -75,6 +78,9 @@ Vec2 shadow_sample_point(const Light& light, int count, uint32_t x, uint32_t y, 
 /// surface (shadow_ray_origin) and ends just short of the light's sample point; to infinity for distant lights.
 Ray shadow_ray(const SurfacePoint& sp, const LightSample& ls);
 
+/// The same from the hit's position and the ray's origin (shadow_ray_origin of the hit towards ls.to_light).
+Ray shadow_ray(Vec3 position, Vec3 origin, const LightSample& ls);
+
 /// One light's share of one lane's sample.
 struct LightResult {
   Color diffuse{0.0f};
@@ -88,7 +94,7 @@ struct LightResult {
 template <int W>
 struct ShadingBatch {
   LaneMask<W> active;         ///< lanes that hit a surface
-  SurfacePoint surface[W];
+  SurfaceLanes surface;       ///< lanes [0, W)
   uint32_t pixel_x[W], pixel_y[W];
   uint32_t sample_index[W];   ///< which pixel sample (shadow patterns continue across samples)
 };

@@ -1,6 +1,7 @@
 // phongrt/surface.h — turns a hit (instance, triangle, barycentrics) into a SurfacePoint, in exactly one
 // function: world position, geometric normal, interpolated and renormalised shading normal, uvs, and
-// the triangle's world-space vertices (Gouraud and flat shading evaluate there).
+// the triangle's world-space vertices (Gouraud and flat shading evaluate there). Packets keep their records
+// as SurfaceLanes (structure of arrays); SurfacePoint is one record.
 #pragma once
 
 #include "phongrt/scene.h"
@@ -22,9 +23,41 @@ struct SurfacePoint {
   bool flipped = false;         ///< double-sided back face: normals were turned towards the viewer
 };
 
-/// Builds the surface record of a hit into `sp`. `ray_direction` (any length) decides which side is seen:
-/// double-sided materials turn their normals towards the viewer. (Filling a caller's record, rather than
-/// returning one, spares the render loop a copy that stalls on store forwarding.)
+/// The surface records of up to kMaxLanes hits, one array per component (structure of arrays): what
+/// make_surface_points fills and shading reads lane-parallel. Vectors are [component][lane], the triangle's
+/// vertices [vertex][component][lane]; each field means what SurfacePoint's of the same name does.
+struct SurfaceLanes {
+  float position[3][kMaxLanes];
+  float geometric_normal[3][kMaxLanes];
+  float shading_normal[3][kMaxLanes];
+  float barycentric[3][kMaxLanes];
+  float uv[2][2][kMaxLanes];  ///< [set][u or v][lane]
+  float vertex_position[3][3][kMaxLanes];
+  float vertex_normal[3][3][kMaxLanes];
+  uint32_t instance[kMaxLanes], mesh[kMaxLanes], primitive[kMaxLanes], material[kMaxLanes], object[kMaxLanes];
+  int32_t back_face[kMaxLanes], flipped[kMaxLanes];  ///< 0 or 1
+
+  /// One lane as a SurfacePoint, and back.
+  SurfacePoint point(int lane) const;
+  void set(int lane, const SurfacePoint& sp);
+
+  Vec3 position_at(int lane) const { return {position[0][lane], position[1][lane], position[2][lane]}; }
+  Vec3 geometric_normal_at(int lane) const {
+    return {geometric_normal[0][lane], geometric_normal[1][lane], geometric_normal[2][lane]};
+  }
+  Vec3 shading_normal_at(int lane) const {
+    return {shading_normal[0][lane], shading_normal[1][lane], shading_normal[2][lane]};
+  }
+};
+
+/// Builds the surface records of the `lanes` (≤ kMaxLanes) hits of a packet into `out`. Every lane is written:
+/// those whose `active` entry is 0 with a harmless unit triangle. `ray_direction` (any length) decides which
+/// side is seen: double-sided materials turn their normals towards the viewer. The one implementation:
+/// make_surface_point is its one-lane case.
+void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
+                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out);
+
+/// The surface record of one hit, into `sp`.
 void make_surface_point(const Scene& scene, uint32_t instance, uint32_t primitive, Vec2 bary, Vec3 ray_direction,
                         SurfacePoint& sp);
 
@@ -33,27 +66,6 @@ inline SurfacePoint make_surface_point(const Scene& scene, uint32_t instance, ui
   SurfacePoint sp;
   make_surface_point(scene, instance, primitive, bary, ray_direction, sp);
   return sp;
-}
-
-/// make_surface_point for the `lanes` (≤ 16) hits of a packet, skipping lanes whose `active` entry is 0 (the
-/// one implementation: make_surface_point is its one-lane case); the normalisations run lane-parallel.
-void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
-                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfacePoint* out);
-
-/// Prefetches what make_surface_point will read for a hit: the triangle's indices (`stage` 0), then, once
-/// those are loaded, its vertices (`stage` 1). Issuing these for every lane of a packet first lets the
-/// lanes' cache misses overlap.
-inline void prefetch_surface(const Scene& scene, uint32_t instance, uint32_t primitive, int stage) {
-  const Mesh& mesh = scene.meshes[scene.instances[instance].mesh];
-  const uint32_t* index = &mesh.indices[3 * static_cast<size_t>(primitive)];
-  if (stage == 0) {
-    __builtin_prefetch(index);
-    return;
-  }
-  for (int i = 0; i < 3; ++i) {
-    __builtin_prefetch(&mesh.positions[index[i]]);
-    if (!mesh.normals.empty()) __builtin_prefetch(&mesh.normals[index[i]]);
-  }
 }
 
 /// The material alpha (factor × base-colour texture alpha) at a hit: what alpha MASK tests.
@@ -71,5 +83,15 @@ Vec3 lifted_position(const SurfacePoint& sp);
 
 /// The offset shadow_ray_origin() applies along the geometric normal.
 float shadow_offset(const SurfacePoint& sp);
+
+/// lifted_position() and shadow_offset() of the lanes [0, lanes) of `s`, lane-parallel: the one implementation
+/// of both.
+void shadow_starts(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes], float offset[kMaxLanes]);
+
+/// shadow_ray_origin() from a lane's lifted position, offset and geometric normal.
+inline Vec3 shadow_ray_origin(Vec3 lifted, float offset, Vec3 geometric_normal, Vec3 to_light) {
+  const float side = glm::dot(geometric_normal, to_light) >= 0.0f ? 1.0f : -1.0f;
+  return lifted + (side * offset) * geometric_normal;
+}
 
 }  // namespace phongrt
