@@ -65,50 +65,61 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
   float (&b)[3][kMaxLanes] = out.barycentric;
   float dir[3][kMaxLanes];
   int32_t has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
+  // What a run of lanes on the same instance shares (packets mostly hit one), looked up once per run.
+  uint32_t looked_up = kNoId;
+  const Instance* instance = nullptr;
+  const Mesh* mesh = nullptr;
+  int32_t mesh_double_sided = 0;
   for (int i = 0; i < kMaxLanes; ++i) {
-    Vec3 pv[3] = {Vec3(0.0f), Vec3(1.0f, 0.0f, 0.0f), Vec3(0.0f, 1.0f, 0.0f)}, nv[3] = {Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
-    Vec3 bi(1.0f, 0.0f, 0.0f), d(0.0f, 0.0f, -1.0f);
-    Vec2 uv[2] = {Vec2(0.0f), Vec2(0.0f)};
-    uint32_t ids[5] = {0, 0, 0, 0, 0};  // instance, mesh, primitive, material, object
-    has_normals[i] = flips[i] = double_sided[i] = 0;
-    if (i < lanes && active[i]) {
-      const Instance& instance = scene.instances[instance_index[i]];
-      const Mesh& mesh = scene.meshes[instance.mesh];
-      uint32_t v[3];
-      triangle_vertices(mesh, primitive[i], v);
-      for (int k = 0; k < 3; ++k) pv[k] = mesh.positions[v[k]];
-      if (!instance.identity) {
-        for (Vec3& pk : pv) pk = transform_point(instance.world_from_object, pk);
+    if (!(i < lanes && active[i])) {
+      for (int k = 0; k < 3; ++k) {
+        for (int c = 0; c < 3; ++c) p[k][c][i] = k > 0 && c == k - 1 ? 1.0f : 0.0f, n[k][c][i] = 0.0f;
+        b[k][i] = k == 0 ? 1.0f : 0.0f;
+        dir[k][i] = k == 2 ? -1.0f : 0.0f;
       }
-      has_normals[i] = mesh.normals.empty() ? 0 : 1;
-      if (has_normals[i]) {
-        for (int k = 0; k < 3; ++k) nv[k] = mesh.normals[v[k]];
-        if (!instance.identity) {
-          for (Vec3& nk : nv) nk = instance.normal_from_object * nk;
-        }
-      }
-      flips[i] = instance.flips_winding ? 1 : 0;
-      double_sided[i] = scene.materials[mesh.material].double_sided ? 1 : 0;
-      bi = Vec3(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y);
-      d = ray_direction[i];
-      for (int set = 0; set < 2; ++set) uv[set] = interpolate_uv(mesh.uvs[set], v, bi);
-      ids[0] = instance_index[i], ids[1] = instance.mesh, ids[2] = primitive[i];
-      ids[3] = mesh.material, ids[4] = instance.object;
+      for (int set = 0; set < 2; ++set) out.uv[set][0][i] = out.uv[set][1][i] = 0.0f;
+      out.instance[i] = out.mesh[i] = out.primitive[i] = out.material[i] = out.object[i] = 0;
+      has_normals[i] = flips[i] = double_sided[i] = 0;
+      continue;
     }
+    if (instance_index[i] != looked_up) {
+      looked_up = instance_index[i];
+      instance = &scene.instances[looked_up];
+      mesh = &scene.meshes[instance->mesh];
+      mesh_double_sided = scene.materials[mesh->material].double_sided ? 1 : 0;
+    }
+    uint32_t v[3];
+    triangle_vertices(*mesh, primitive[i], v);
+    Vec3 pv[3] = {mesh->positions[v[0]], mesh->positions[v[1]], mesh->positions[v[2]]};
+    if (!instance->identity) {
+      for (Vec3& pk : pv) pk = transform_point(instance->world_from_object, pk);
+    }
+    Vec3 nv[3] = {Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
+    has_normals[i] = mesh->normals.empty() ? 0 : 1;
+    if (has_normals[i]) {
+      for (int k = 0; k < 3; ++k) nv[k] = mesh->normals[v[k]];
+      if (!instance->identity) {
+        for (Vec3& nk : nv) nk = instance->normal_from_object * nk;
+      }
+    }
+    flips[i] = instance->flips_winding ? 1 : 0;
+    double_sided[i] = mesh_double_sided;
+    const Vec3 bi(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y);
     for (int k = 0; k < 3; ++k) {
       for (int c = 0; c < 3; ++c) {
         p[k][c][i] = pv[k][c];
         n[k][c][i] = nv[k][c];
       }
       b[k][i] = bi[k];
-      dir[k][i] = d[k];
+      dir[k][i] = ray_direction[i][k];
     }
     for (int set = 0; set < 2; ++set) {
-      out.uv[set][0][i] = uv[set].x;
-      out.uv[set][1][i] = uv[set].y;
+      const Vec2 uv = interpolate_uv(mesh->uvs[set], v, bi);
+      out.uv[set][0][i] = uv.x;
+      out.uv[set][1][i] = uv.y;
     }
-    out.instance[i] = ids[0], out.mesh[i] = ids[1], out.primitive[i] = ids[2];
-    out.material[i] = ids[3], out.object[i] = ids[4];
+    out.instance[i] = looked_up, out.mesh[i] = instance->mesh, out.primitive[i] = primitive[i];
+    out.material[i] = mesh->material, out.object[i] = instance->object;
   }
 
   // Position (interpolated, not t along the ray: it lies on the triangle) and the face normal from the
