@@ -644,7 +644,11 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
       active = {};
       lanes = 0;
     };
-    SurfacePoint at;  // Phong: the hit's position and shading normal, all illuminate() reads of it in this mode
+    // A soft sun's rays of one sample, evaluated together: the sample's record in every lane.
+    SurfaceLanes ray_surface;
+    ReflectionParams ray_params[kMaxLanes];
+    Vec2 ray_u[kMaxLanes];
+    LightContribution ray_light[kMaxLanes];
     const int y0 = band * kBlock, y1 = std::min(y0 + kBlock, film.height);
     size_t next = cache.band_begin[static_cast<size_t>(band)];
     for (int cx0 = 0; cx0 < film.width; cx0 += chunk_width) {
@@ -663,32 +667,49 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               const size_t c = next++;
               const CachedSample& cs = cache.samples[c];
               if (!sun.enabled) continue;
-              if (soft && phong) {
-                at.position = cache.position[c];
-                at.shading_normal = cs.start.facing_normal;
-                at.geometric_normal = cs.start.geometric_normal;
-              }
-              for (int j = 0; j < rays; ++j, ++e) {
-                ShadowSample& ss = shadow[e];
-                ss.visible = false;
-                Vec3 to_light = hard_to_light;
-                if (soft) {
-                  // Each ray has its own direction in the sun's disc: illuminate() now, as shade_packet does,
-                  // rather than sample the disc twice.
-                  ss.u = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
-                                             static_cast<uint32_t>(s), j, 0, render.seed);
-                  LightContribution contribution;
-                  illuminate(phong ? at : hits.surfaces[pixel * spp + s], cache.constants[cache.constants_of[c]].params,
-                             sun, ss.u, viewer, mode, contribution);
-                  ss.diffuse = contribution.diffuse;
-                  ss.specular = contribution.specular;
-                  to_light = contribution.at_hit.to_light;
-                }
-                if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) continue;  // facing away: no ray
+              const auto trace_towards = [&](uint32_t shadow_index, Vec3 to_light) {
+                if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) return;  // facing away: no ray
                 packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));
                 active.lanes[lanes] = -1;
-                shadow_of[lanes] = e;
+                shadow_of[lanes] = shadow_index;
                 if (++lanes == W) flush();
+              };
+              if (!soft) {
+                for (int j = 0; j < rays; ++j, ++e) {
+                  shadow[e].visible = false;
+                  trace_towards(e, hard_to_light);
+                }
+                continue;
+              }
+              // Each ray has its own direction in the sun's disc: the sun's light now, as shade_packet has it
+              // (rather than sample the disc twice), kMaxLanes rays at a time lane-parallel (illuminate_packet).
+              for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) {
+                if (phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
+                  for (int k = 0; k < 3; ++k) {
+                    ray_surface.position[k][lane] = cache.position[c][k];
+                    ray_surface.shading_normal[k][lane] = cs.start.facing_normal[k];
+                    ray_surface.geometric_normal[k][lane] = cs.start.geometric_normal[k];
+                  }
+                } else {
+                  ray_surface.set(lane, hits.surfaces[pixel * spp + s]);
+                }
+                ray_params[lane] = cache.constants[cache.constants_of[c]].params;
+              }
+              for (int j0 = 0; j0 < rays; j0 += kMaxLanes) {
+                const int n = std::min(kMaxLanes, rays - j0);
+                for (int k = 0; k < n; ++k) {
+                  ray_u[k] = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
+                                                 static_cast<uint32_t>(s), j0 + k, 0, render.seed);
+                }
+                illuminate_packet(n, ray_surface, ray_params, sun, ray_u, viewer, mode, ray_light);
+                for (int k = 0; k < n; ++k, ++e) {
+                  ShadowSample& ss = shadow[e];
+                  ss.visible = false;
+                  ss.u = ray_u[k];
+                  ss.diffuse = ray_light[k].diffuse;
+                  ss.specular = ray_light[k].specular;
+                  trace_towards(e, ray_light[k].at_hit.to_light);
+                }
               }
             }
           }
