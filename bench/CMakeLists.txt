@@ -24,3 +24,10 @@ target_link_libraries(study_bench PRIVATE phongrt_bench_scenes phongrt_warnings 
 if(PHONGRT_BUILD_TESTS)
   add_test(NAME study_bench_smoke COMMAND study_bench --smoke)
 endif()
+
+# A fixed workload for an instruction counter (bench/count_work.sh runs it under callgrind).
+add_executable(count_work count_work.cpp)
+target_link_libraries(count_work PRIVATE phongrt_bench_scenes phongrt_warnings CLI11::CLI11 fmt::fmt)
+if(PHONGRT_BUILD_TESTS)
+  add_test(NAME count_work_smoke COMMAND count_work --scene hall:2k --width 32 --height 16)
+endif()

@@ -171,4 +171,25 @@ Scene make_bench_scene(const std::string& kind, size_t triangles) {
   return scene;
 }
 
+size_t parse_triangle_count(const std::string& text, const std::string& option) {
+  size_t used = 0;
+  double value = -1.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+  }
+  const std::string suffix = used ? text.substr(used) : "?";
+  const double scale = suffix == "k" ? 1e3 : suffix == "M" ? 1e6 : suffix.empty() ? 1.0 : -1.0;
+  if (scale < 0 || !(value > 0) || value * scale > 1e9) {
+    throw Error("", option, "bad triangle count '" + text + "' (e.g. 100k, 1M)");
+  }
+  return static_cast<size_t>(value * scale);
+}
+
+Scene make_bench_scene(const std::string& kind_count, const std::string& option) {
+  const size_t colon = kind_count.find(':');
+  if (colon == std::string::npos) throw Error("", option, "expected KIND:COUNT, got '" + kind_count + "'");
+  return make_bench_scene(kind_count.substr(0, colon), parse_triangle_count(kind_count.substr(colon + 1), option));
+}
+
 }  // namespace phongrt::bench

@@ -22,4 +22,10 @@ Scene make_pillared_hall(size_t triangles);
 /// Builds a benchmark scene by name: "terrain", "spheres" or "hall", with a triangle budget.
 Scene make_bench_scene(const std::string& kind, size_t triangles);
 
+/// A triangle count as the benches take it: 1000, 300k, 1M, 2.5M. Throws Error naming `option` otherwise.
+size_t parse_triangle_count(const std::string& text, const std::string& option);
+
+/// make_bench_scene from "KIND:COUNT" (e.g. hall:300k); errors name `option`.
+Scene make_bench_scene(const std::string& kind_count, const std::string& option);
+
 }  // namespace phongrt::bench

@@ -38,15 +38,6 @@ struct SceneSpec {
   std::string label;
 };
 
-size_t parse_count(const std::string& text) {
-  size_t used = 0;
-  const double value = std::stod(text, &used);
-  const std::string suffix = text.substr(used);
-  const double scale = suffix == "k" ? 1e3 : suffix == "M" ? 1e6 : suffix.empty() ? 1.0 : -1.0;
-  if (scale < 0 || value <= 0) throw Error("", "--scenes", "bad triangle count '" + text + "' (e.g. 100k, 1M)");
-  return static_cast<size_t>(value * scale);
-}
-
 std::vector<SceneSpec> parse_specs(const std::string& list) {
   std::vector<SceneSpec> specs;
   size_t start = 0;
@@ -55,7 +46,7 @@ std::vector<SceneSpec> parse_specs(const std::string& list) {
     const std::string item = list.substr(start, end - start);
     const size_t colon = item.find(':');
     if (colon == std::string::npos) throw Error("", "--scenes", "expected KIND:COUNT, got '" + item + "'");
-    specs.push_back({item.substr(0, colon), parse_count(item.substr(colon + 1)), item});
+    specs.push_back({item.substr(0, colon), parse_triangle_count(item.substr(colon + 1), "--scenes"), item});
     start = end + 1;
   }
   return specs;

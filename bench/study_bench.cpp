@@ -60,15 +60,7 @@ struct Settings {
 };
 
 Scene load(const std::string& name) {
-  if (name == "default") return make_default_scene();
-  const size_t colon = name.find(':');
-  if (colon == std::string::npos) throw Error("", "--scene", "expected 'default' or KIND:COUNT, got '" + name + "'");
-  const std::string count = name.substr(colon + 1);
-  size_t used = 0;
-  const double value = std::stod(count, &used);
-  const std::string suffix = count.substr(used);
-  const double scale = suffix == "k" ? 1e3 : suffix == "M" ? 1e6 : 1.0;
-  return make_bench_scene(name.substr(0, colon), static_cast<size_t>(value * scale));
+  return name == "default" ? make_default_scene() : make_bench_scene(name, "--scene");
 }
 
 int run(const Settings& s) {

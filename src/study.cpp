@@ -562,15 +562,27 @@ void add_sunlit_samples(const SunCache& cache, const Light& sun, const Accel& ac
       active = {};
       lanes = 0;
     };
+    // A soft sun's directions for up to kMaxLanes rays of a sample at once (sample_light_lanes).
+    const int32_t all[kMaxLanes] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
+    const Vec3 origin[kMaxLanes] = {};
+    Vec2 u[kMaxLanes];
+    LightSampleLanes directions;
     const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
     for (size_t c = cache.band_begin[static_cast<size_t>(band)]; c < end; ++c) {
       const CachedSample& cs = cache.samples[c];
       for (int j = 0; j < rays; ++j) {
         Vec3 to_light = hard_to_light;
         if (soft) {
-          const Vec2 u = shadow_sample_point(sun, rays, cs.pixel % static_cast<uint32_t>(width),
-                                             cs.pixel / static_cast<uint32_t>(width), cs.sample, j, 0, seed);
-          to_light = sample_light(sun, Vec3(0.0f), u).to_light;
+          const int lane = j % kMaxLanes;
+          if (lane == 0) {
+            const int n = std::min(kMaxLanes, rays - j);
+            for (int k = 0; k < n; ++k) {
+              u[k] = shadow_sample_point(sun, rays, cs.pixel % static_cast<uint32_t>(width),
+                                         cs.pixel / static_cast<uint32_t>(width), cs.sample, j + k, 0, seed);
+            }
+            sample_light_lanes(sun, n, all, origin, u, directions);
+          }
+          to_light = Vec3(directions.to_light[0][lane], directions.to_light[1][lane], directions.to_light[2][lane]);
         }
         if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) continue;  // facing away: its own shadow
         packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));

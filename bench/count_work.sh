@@ -1,0 +1,36 @@
+#!/bin/bash
+# Instruction counts per pixel of the render loop's parts against the bare-Embree ceiling, under valgrind's
+# callgrind (deterministic, unlike timings on a shared machine). Usage:
+#   bench/count_work.sh [BUILD_DIR] [count_work options...]     e.g. bench/count_work.sh build/release --scene hall:300k
+# The build should be a release build; function names are matched in callgrind's inclusive costs.
+set -euo pipefail
+build=${1:-build/release}
+shift || true
+command -v valgrind >/dev/null || { echo "count_work.sh: valgrind is not installed (apt-get install valgrind)" >&2; exit 2; }
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+width=480 height=270
+args=("$@")
+for ((i = 0; i < ${#args[@]}; ++i)); do
+  [[ ${args[i]} == --width ]] && width=${args[i + 1]}
+  [[ ${args[i]} == --height ]] && height=${args[i + 1]}
+done
+valgrind --tool=callgrind --callgrind-out-file="$out/cg" "$build/bench/count_work" "$@" >/dev/null 2>"$out/log" ||
+  { cat "$out/log" >&2; exit 1; }
+callgrind_annotate --inclusive=yes "$out/cg" 2>/dev/null | grep -v "=>" > "$out/costs"
+cost() { grep -E "$1" "$out/costs" | head -1 | awk '{gsub(",", "", $1); print $1}'; }
+render=$(cost "render_tile<16>"); shade=$(cost "shade_packet<16>"); surface=$(cost "make_surface_points\(phongrt::Scene const&, int")
+intersect=$(cost "Accel::intersect\(phongrt::RayPacket<16>"); occluded=$(cost "Accel::occluded\(phongrt::RayPacket<16>" || true)
+ceiling=$(cost "CeilingScene::trace\(phongrt")
+awk -v r="$render" -v s="$shade" -v m="$surface" -v i="$intersect" -v o="${occluded:-0}" -v c="$ceiling" \
+    -v px=$((width * height)) 'BEGIN {
+  r /= 2; s /= 2; m /= 2; i /= 2; o /= 2;  # two renders, one ceiling trace
+  printf "instructions per pixel (%d pixels)\n", px
+  printf "  render loop       %6.0f\n", r / px
+  printf "    Embree queries  %6.0f\n", (i + o) / px
+  printf "    hit records     %6.0f\n", m / px
+  printf "    shading (own)   %6.0f\n", (s - o) / px
+  printf "    loop (own)      %6.0f\n", (r - s - m - i) / px
+  printf "  ceiling           %6.0f\n", c / px
+  printf "  ceiling / render  %6.3f\n", c / r
+}'
