@@ -140,13 +140,12 @@ void sample_light_lanes(const Light& light, int lanes, const int32_t* active, co
     for (int c = 0; c < 3; ++c) out.to_light[c][lane] = sample.to_light[c], out.radiance[c][lane] = sample.radiance[c];
     out.distance[lane] = sample.distance;
   };
+  const LightSample none{Vec3(0.0f), 0.0f, Color(0.0f)};
   const auto* p = std::get_if<PointLight>(&light.shape);
   if (!p || !(p->radius <= 0.0f)) {  // (the lane-parallel case is the Sampler's radius test)
     std::visit(
         [&](const auto& shape) {
-          for (int lane = 0; lane < lanes; ++lane) {
-            if (active[lane]) put(lane, Sampler{light, point[lane], u[lane]}(shape));
-          }
+          for (int lane = 0; lane < lanes; ++lane) put(lane, active[lane] ? Sampler{light, point[lane], u[lane]}(shape) : none);
         },
         light.shape);
     return;
@@ -154,7 +153,10 @@ void sample_light_lanes(const Light& light, int lanes, const int32_t* active, co
   // A point light without extent, lane-parallel: toward() with the same operations in the same order.
   const Color emitted = light.color * light.intensity;
   for (int lane = 0; lane < lanes; ++lane) {
-    if (!active[lane]) continue;
+    if (!active[lane]) {
+      put(lane, none);
+      continue;
+    }
     const float ox = p->position.x - point[lane].x, oy = p->position.y - point[lane].y, oz = p->position.z - point[lane].z;
     const float distance = std::sqrt(ox * ox + oy * oy + oz * oz);  // glm::length
     const bool away = distance > 0.0f;

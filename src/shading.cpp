@@ -126,23 +126,17 @@ template <int lanes>
 void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationLanes& ev,
                       LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
                       ShadingMode mode, ContributionLanes& c) {
-  // The light as seen from each lane's point `p`, into `sample`: every lane is written (inactive ones with
-  // zero radiance).
+  // The light as seen from each lane's point `p`, into `sample`: every lane is written, inactive ones with zeros
+  // (as sample_light_lanes writes them).
   const auto sample_at = [&](const Vec3* p, LightSampleLanes& sample) {
-    if (uniform) {
-      for (int lane = 0; lane < lanes; ++lane) {
-        for (int k = 0; k < 3; ++k) sample.to_light[k][lane] = uniform->to_light[k], sample.radiance[k][lane] = uniform->radiance[k];
-        sample.distance[lane] = uniform->distance;
-      }
-    } else {
-      sample_light_lanes(light, lanes, active, p, u, sample);
-    }
+    if (!uniform) return sample_light_lanes(light, lanes, active, p, u, sample);
     for (int lane = 0; lane < lanes; ++lane) {
+      const bool on = active[lane] != 0;
       for (int k = 0; k < 3; ++k) {
-        sample.to_light[k][lane] = active[lane] ? sample.to_light[k][lane] : 0.0f;
-        sample.radiance[k][lane] = active[lane] ? sample.radiance[k][lane] : 0.0f;
+        sample.to_light[k][lane] = on ? uniform->to_light[k] : 0.0f;
+        sample.radiance[k][lane] = on ? uniform->radiance[k] : 0.0f;
       }
-      sample.distance[lane] = active[lane] ? sample.distance[lane] : 0.0f;
+      sample.distance[lane] = on ? uniform->distance : 0.0f;
     }
   };
   ReflectionLanesResult result;
@@ -175,9 +169,11 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
   }
   const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
   for (int lane = 0; lane < lanes; ++lane) {
+    c.facing[lane] = 0;
+    if (!active[lane]) continue;  // (the record of an inactive lane need not be set)
     const float facing = normal[0][lane] * c.at_hit.to_light[0][lane] + normal[1][lane] * c.at_hit.to_light[1][lane] +
                          normal[2][lane] * c.at_hit.to_light[2][lane];  // glm::dot
-    c.facing[lane] = active[lane] && facing > 0.0f ? 1 : 0;
+    c.facing[lane] = facing > 0.0f ? 1 : 0;
   }
 }
 

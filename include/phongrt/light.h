@@ -100,9 +100,9 @@ struct LightSampleLanes {
   }
 };
 
-/// sample_light for the lanes [0, lanes) of a packet whose `active` entry is non-zero, into `out` (other lanes
-/// are left as they were): the light's type is dispatched once for the packet, and a point light is sampled
-/// lane-parallel. The one implementation: sample_light is its one-lane case.
+/// sample_light for the lanes [0, lanes) of a packet whose `active` entry is non-zero, into `out` (inactive lanes
+/// get zeros: no direction, no light): the light's type is dispatched once for the packet, and a point light is
+/// sampled lane-parallel. The one implementation: sample_light is its one-lane case.
 void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
                         LightSampleLanes& out);
 

@@ -90,7 +90,9 @@ struct LightResult {
   float occluder_distance = kInfinity;
 };
 
-/// The hits of one packet, ready to shade.
+/// The hits of one packet, ready to shade. Construct it value-initialised (`ShadingBatch<16> batch{};`): the
+/// shadow-ray starts are computed for every lane at once, so inactive lanes must hold set values (zeros, or an
+/// earlier packet's records).
 template <int W>
 struct ShadingBatch {
   LaneMask<W> active;         ///< lanes that hit a surface
