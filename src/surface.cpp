@@ -71,7 +71,7 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
   const Mesh* mesh = nullptr;
   int32_t mesh_double_sided = 0;
   for (int i = 0; i < kMaxLanes; ++i) {
-    if (!(i < lanes && active[i])) {
+    if (!(i < lanes && active[i])) {  // the unit triangle (0,0,0), (1,0,0), (0,1,0), seen from +Z
       for (int k = 0; k < 3; ++k) {
         for (int c = 0; c < 3; ++c) p[k][c][i] = k > 0 && c == k - 1 ? 1.0f : 0.0f, n[k][c][i] = 0.0f;
         b[k][i] = k == 0 ? 1.0f : 0.0f;
