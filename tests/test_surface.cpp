@@ -4,6 +4,7 @@
 #include "phongrt/surface.h"
 #include "test_util.h"
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
 namespace phongrt {
@@ -118,6 +119,61 @@ TEST(Surface, TerminatorCorrectionLiftsTheOriginOntoTheSmoothSurface) {
   EXPECT_NEAR(flat_radius, 0.7947f, 1e-3f);
   EXPECT_NEAR(glm::length(origin), 1.087f, 2e-3f);
   EXPECT_NEAR(glm::dot(glm::normalize(origin), glm::normalize(sp.position)), 1.0f, 1e-5f);
+}
+
+TEST(Surface, EveryLaneOfAPacketIsTheRecordOfItsHitAlone) {
+  // A packet whose lanes switch between a sphere (identity, single-sided) and a mirrored, sheared box
+  // (double-sided), with inactive lanes between them and rays from both sides: each active lane's record,
+  // and its shadow-ray start, must be those of make_surface_point for that hit alone.
+  Scene scene;
+  scene.materials.push_back(test::plain_material(Color(0.5f)));
+  scene.materials.push_back(test::plain_material(Color(0.2f), Color(0.4f), 16, true));
+  add_mesh_object(scene, make_icosphere(1, 1.0f), Mat4(1.0f), "ball");
+  Mesh box = make_box(Vec3(1.0f, 2.0f, 0.5f));
+  box.material = 1;
+  Mat4 skew = glm::scale(glm::translate(Mat4(1.0f), Vec3(3.0f, 0.0f, 0.0f)), Vec3(-1.0f, 1.5f, 1.0f));
+  skew[1][0] = 0.3f;
+  add_mesh_object(scene, std::move(box), skew, "box");
+  int32_t active[kMaxLanes];
+  uint32_t instance[kMaxLanes], primitive[kMaxLanes];
+  Vec2 bary[kMaxLanes];
+  Vec3 direction[kMaxLanes];
+  for (int i = 0; i < kMaxLanes; ++i) {
+    active[i] = i % 5 == 3 ? 0 : -1;
+    instance[i] = (i / 2) % 2;  // runs of two lanes per instance
+    primitive[i] = (7u * static_cast<uint32_t>(i) + 1u) % scene.meshes[scene.instances[instance[i]].mesh].triangle_count();
+    bary[i] = Vec2(0.1f + 0.04f * static_cast<float>(i), 0.25f);
+    direction[i] = Vec3(0.3f, -0.2f, i % 3 ? -1.0f : 1.0f);
+  }
+  SurfaceLanes lanes;
+  make_surface_points(scene, kMaxLanes, active, instance, primitive, bary, direction, lanes);
+  float lifted[3][kMaxLanes], offset[kMaxLanes];
+  shadow_starts(lanes, kMaxLanes, lifted, offset);
+  int flipped = 0;
+  for (int i = 0; i < kMaxLanes; ++i) {
+    if (!active[i]) continue;
+    const SurfacePoint alone = make_surface_point(scene, instance[i], primitive[i], bary[i], direction[i]);
+    const SurfacePoint lane = lanes.point(i);
+    EXPECT_EQ(lane.position, alone.position) << "lane " << i;
+    EXPECT_EQ(lane.geometric_normal, alone.geometric_normal) << "lane " << i;
+    EXPECT_EQ(lane.shading_normal, alone.shading_normal) << "lane " << i;
+    EXPECT_EQ(lane.barycentric, alone.barycentric) << "lane " << i;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(lane.vertex_position[k], alone.vertex_position[k]) << "lane " << i;
+      EXPECT_EQ(lane.vertex_normal[k], alone.vertex_normal[k]) << "lane " << i;
+    }
+    EXPECT_EQ(lane.uv[0], alone.uv[0]) << "lane " << i;
+    EXPECT_EQ(lane.instance, alone.instance) << "lane " << i;
+    EXPECT_EQ(lane.mesh, alone.mesh) << "lane " << i;
+    EXPECT_EQ(lane.material, alone.material) << "lane " << i;
+    EXPECT_EQ(lane.object, alone.object) << "lane " << i;
+    EXPECT_EQ(lane.back_face, alone.back_face) << "lane " << i;
+    EXPECT_EQ(lane.flipped, alone.flipped) << "lane " << i;
+    EXPECT_EQ(Vec3(lifted[0][i], lifted[1][i], lifted[2][i]), lifted_position(alone)) << "lane " << i;
+    EXPECT_EQ(offset[i], shadow_offset(alone)) << "lane " << i;
+    flipped += alone.flipped ? 1 : 0;
+  }
+  EXPECT_GT(flipped, 0);  // some lanes saw the double-sided box from behind
 }
 
 }  // namespace
