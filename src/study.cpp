@@ -563,7 +563,8 @@ void add_sunlit_samples(const SunCache& cache, const Light& sun, const Accel& ac
       lanes = 0;
     };
     // A soft sun's directions for up to kMaxLanes rays of a sample at once (sample_light_lanes).
-    const int32_t all[kMaxLanes] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
+    int32_t all[kMaxLanes];
+    std::fill(all, all + kMaxLanes, -1);
     const Vec3 origin[kMaxLanes] = {};
     Vec2 u[kMaxLanes];
     LightSampleLanes directions;

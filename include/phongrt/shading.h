@@ -61,9 +61,6 @@ void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams
 inline Vec3 mode_normal(const SurfacePoint& sp, ShadingMode mode) {
   return mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;
 }
-inline Vec3 mode_normal(const SurfaceLanes& sp, int lane, ShadingMode mode) {
-  return mode == ShadingMode::flat ? sp.geometric_normal_at(lane) : sp.shading_normal_at(lane);
-}
 
 /// Shadow rays per pixel sample for `light`: its shadow_samples for a light with an extent, else 1.
 int shadow_ray_count(const Light& light);
