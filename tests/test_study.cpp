@@ -314,9 +314,11 @@ TEST(Study, SoftSunCountsMatchTheVisibilityLayer) {
 TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
   // Without a sink the study traces only the sun's shadow rays; its tallies must be the shaded frames'
   // visibility layers' to the sample, in every shading mode (flat tests the face normal), hard or soft sun.
+  // 21 frames from before sunrise to after sunset: the shadow rays alone trace frames in groups (16), so
+  // this spans two groups, each with frames of night.
   for (ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
     for (double diameter : {0.0, 0.53}) {
-      StudyOptions o = zurich_study({2024, 12, 21}, 9 * 60, 15 * 60, 120);
+      StudyOptions o = zurich_study({2024, 12, 21}, 7 * 60, 17 * 60, 30);
       o.render.width = 40;
       o.render.height = 30;
       o.render.spp = 3;
@@ -336,6 +338,9 @@ TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
       EXPECT_EQ(shaded.sunlit, traced.sunlit) << static_cast<int>(mode) << " " << diameter;
       EXPECT_EQ(shaded.covered, traced.covered);
       EXPECT_EQ(shaded.sun_up_frames, traced.sun_up_frames);
+      EXPECT_EQ(traced.frames, frames.size());
+      EXPECT_GT(traced.sun_up_frames, 0u);
+      EXPECT_LT(traced.sun_up_frames, traced.frames);
       uint64_t lit = 0, possible = 0;
       for (size_t p = 0; p < traced.pixel_count(); ++p) {
         lit += traced.sunlit[p];
@@ -344,6 +349,45 @@ TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
       EXPECT_GT(lit, 0u);
       EXPECT_LT(lit, possible);  // some shadow, some sun
     }
+  }
+}
+
+TEST(Study, ProgressRisesToTheWholeStudyOnce) {
+  // Over a map-only study (frames traced in groups) and one with frames: the phases in order, the share of
+  // the run and the frames done never falling, an ETA never negative, and one last report: done, all frames.
+  StudyOptions o = zurich_study({2024, 12, 21}, 7 * 60, 17 * 60, 30);
+  o.render.width = 40;
+  o.render.height = 30;
+  for (bool with_frames : {false, true}) {
+    std::vector<StudyProgress> seen;
+    o.progress = [&](const StudyProgress& p) { seen.push_back(p); };
+    Scene scene = make_default_scene();
+    add_study_sun(scene, o);
+    const Accel accel(scene);
+    const std::vector<StudyFrame> frames = study_frames(o);
+    StudyFrameSink sink;
+    if (with_frames) sink = [](const StudyFrame&, const Film&) {};
+    const SunHoursCounts counts = run_study(scene, accel, scene.cameras[0], frames, o, sink);
+    ASSERT_EQ(counts.frames, frames.size());
+    ASSERT_GE(seen.size(), 2u);
+    EXPECT_EQ(seen.front().phase, StudyProgress::Phase::tracing_primary_hits);
+    EXPECT_EQ(seen.back().phase, StudyProgress::Phase::done);
+    EXPECT_EQ(seen.back().fraction, 1.0);
+    EXPECT_EQ(seen.back().frames_done, static_cast<int>(frames.size()));
+    for (size_t i = 0; i < seen.size(); ++i) {
+      const StudyProgress& p = seen[i];
+      EXPECT_EQ(p.frames_total, static_cast<int>(frames.size()));
+      EXPECT_GE(p.fraction, 0.0);
+      EXPECT_LE(p.fraction, 1.0);
+      EXPECT_GE(p.eta_seconds, 0.0);
+      if (i == 0) continue;
+      const StudyProgress& q = seen[i - 1];
+      EXPECT_GE(static_cast<int>(p.phase), static_cast<int>(q.phase)) << i;
+      EXPECT_GE(p.fraction, q.fraction) << i << (with_frames ? " frames" : " map only");
+      EXPECT_GE(p.frames_done, q.frames_done) << i;
+      EXPECT_GE(p.elapsed_seconds, q.elapsed_seconds) << i;
+    }
+    for (size_t i = 0; i + 1 < seen.size(); ++i) EXPECT_NE(seen[i].phase, StudyProgress::Phase::done) << i;
   }
 }
 

@@ -66,7 +66,7 @@ struct StudyProgress {
   int frames_total = 0;          ///< frames of this run's slice
   double fraction = 0.0;         ///< of the whole run, in [0, 1]
   double elapsed_seconds = 0.0;
-  double eta_seconds = 0.0;      ///< remaining, estimated from the frames done so far (0 until one is)
+  double eta_seconds = 0.0;      ///< remaining, from the frames' work so far (0 until some is done)
 };
 
 struct StudyOptions {

@@ -73,7 +73,7 @@ class StudyBar {
                                  : fmt::format("frame {}/{}", p.frames_done, p.frames_total);
     fmt::print(stderr, "\rstudy [{}{}] {:3.0f}% {}, {:.1f} s elapsed, ETA {} ", std::string(filled, '#'),
                std::string(kWidth - filled, ' '), 100.0 * p.fraction, what, p.elapsed_seconds,
-               p.frames_done > 0 ? fmt::format("{:.1f} s", p.eta_seconds) : std::string("-"));
+               p.eta_seconds > 0.0 ? fmt::format("{:.1f} s", p.eta_seconds) : std::string("-"));
     std::fflush(stderr);
     drawn_ = true;
   }
