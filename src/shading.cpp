@@ -191,12 +191,8 @@ void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Li
   c = lanes.contribution(0);
 }
 
-void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams* params, const Light& light,
-                       const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
-  lanes = std::clamp(lanes, 0, kMaxLanes);
-  if (lanes == 0) return;
-  int32_t active[kMaxLanes] = {};
-  for (int lane = 0; lane < lanes; ++lane) active[lane] = -1;
+void illuminate_packet(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params,
+                       const Light& light, const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
   EvaluationLanes ev;
   prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
   // A directional light without a disc is sampled once (as shade_packet does: the sample ignores P and u).
@@ -209,7 +205,18 @@ void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams
   // All lanes share one normalisation in a packet (reflection_params copies the options').
   ContributionLanes out;
   illuminate_lanes<kMaxLanes>(active, sp, ev, params[0].normalization, light, uniform, u, mode, out);
-  for (int lane = 0; lane < lanes; ++lane) c[lane] = out.contribution(lane);
+  for (int lane = 0; lane < kMaxLanes; ++lane) {
+    if (active[lane]) c[lane] = out.contribution(lane);
+  }
+}
+
+void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams* params, const Light& light,
+                       const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
+  lanes = std::clamp(lanes, 0, kMaxLanes);
+  if (lanes == 0) return;
+  int32_t active[kMaxLanes] = {};
+  for (int lane = 0; lane < lanes; ++lane) active[lane] = -1;
+  illuminate_packet(active, sp, params, light, u, viewer, mode, c);
 }
 
 int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }

@@ -352,9 +352,12 @@ namespace {
 // task, so each pixel's tally and film pixels are written by one thread.
 constexpr int kBlock = 4;
 
-// Frames of a study without images traced together (add_sunlit_samples): measured 30-37% less CPU time than
-// one frame at a time on the million-triangle scenes, a little more from 4 to 8 to 16.
-constexpr int kMapFrameGroup = 16;
+// Frames whose shadow rays are traced together (trace_sun_rays): measured 30-37% less CPU time than one frame
+// at a time on the million-triangle scenes, a little more from 4 to 8 to 16. Frames with images keep their
+// visibility, a byte per shadow sample, meanwhile: the group is smaller where it would take more than
+// kVisibilityBytes.
+constexpr int kFrameGroup = 16;
+constexpr size_t kVisibilityBytes = size_t(64) << 20;
 
 int band_count(int height) { return (height + kBlock - 1) / kBlock; }
 
@@ -543,22 +546,26 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
   shadow_rays += traced.load();
 }
 
-// Several frames' sunlit shadow samples per pixel, added to `sunlit`: the sun's sample points, facing test and
-// shadow rays exactly as shade_packet has them (shadow_sample_point, sample_light, mode_normal, shadow_ray:
-// sun_shadow_ray is its bits), and nothing else: no material, no reflection model, no film. Each frame forms
-// its packets from the cached samples in order, as it would alone; the frames take turns sample by sample,
-// so a frame's packet is traced next to the other frames' packets from the same origins, whose rays go
-// nearly the same way and visit the same BVH nodes while they are still in cache. `band_done` is told the
-// share of the bands done. Returns false, with `sunlit` part-way, when `cancelled()` turned true.
-template <int W, typename Cancelled, typename Progress>
-bool add_sunlit_samples(const SunCache& cache, std::span<const Light> suns, const Accel& accel, int width,
-                        uint32_t seed, int bands, tbb::task_arena& arena, const Cancelled& cancelled,
-                        const Progress& band_done, std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
+// Several frames' shadow rays towards their suns (enabled ones) from the cached samples: the sun's sample
+// points, facing test and shadow rays exactly as shade_packet has them (shadow_sample_point, sample_light,
+// mode_normal, shadow_ray: sun_shadow_ray is its bits), and nothing else: no material, no reflection model, no
+// film. Each traced ray is told to `seen(f, pixel, shadow, visible)`: suns[f], the cached sample's pixel, the
+// shadow sample's index c · rays + j (cached sample c, ray j), and whether it reaches the sun; a ray not
+// traced (the sample faces away) is not told. Each frame forms its packets from the cached samples in order, as
+// it would alone; the frames take turns sample by sample, so a frame's packet is traced next to the other
+// frames' packets from the same origins, whose rays go nearly the same way and visit the same BVH nodes while
+// they are still in cache. A band's samples are told from one thread. `band_done` is told the share of the
+// bands done. Returns false, part-way, when `cancelled()` turned true.
+template <int W, typename Seen, typename Cancelled, typename Progress>
+bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Accel& accel, int width,
+                    uint32_t seed, int bands, tbb::task_arena& arena, const Seen& seen, const Cancelled& cancelled,
+                    const Progress& band_done, uint64_t& shadow_rays) {
   // What one frame keeps while the band's samples go by: its sun, and the packet it is filling.
   struct FrameRays {
     RayPacket<W> packet;
     LaneMask<W> active;
     uint32_t pixel_of[W];
+    size_t shadow_of[W];
     int lanes = 0;
     const Light* sun = nullptr;
     int rays = 1;
@@ -584,9 +591,10 @@ bool add_sunlit_samples(const SunCache& cache, std::span<const Light> suns, cons
       fr.hard_to_light = sample_light(suns[f], Vec3(0.0f), Vec2(0.5f)).to_light;
     }
     uint64_t traced = 0;
-    const auto flush = [&](FrameRays& fr) {
+    const auto flush = [&](size_t f) {
+      FrameRays& fr = frames[f];
       accel.occluded(fr.packet, fr.active);
-      for (int lane = 0; lane < fr.lanes; ++lane) sunlit[fr.pixel_of[lane]] += fr.packet.occluded(lane) ? 0u : 1u;
+      for (int lane = 0; lane < fr.lanes; ++lane) seen(f, fr.pixel_of[lane], fr.shadow_of[lane], !fr.packet.occluded(lane));
       traced += static_cast<uint64_t>(fr.lanes);
       fr.active = {};
       fr.lanes = 0;
@@ -598,7 +606,8 @@ bool add_sunlit_samples(const SunCache& cache, std::span<const Light> suns, cons
     const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
     for (size_t c = cache.band_begin[static_cast<size_t>(band)]; c < end; ++c) {
       const CachedSample& cs = cache.samples[c];
-      for (FrameRays& fr : frames) {
+      for (size_t f = 0; f < frames.size(); ++f) {
+        FrameRays& fr = frames[f];
         for (int j = 0; j < fr.rays; ++j) {
           Vec3 to_light = fr.hard_to_light;
           if (fr.soft) {
@@ -618,12 +627,13 @@ bool add_sunlit_samples(const SunCache& cache, std::span<const Light> suns, cons
           fr.packet.set_ray(fr.lanes, sun_shadow_ray(cs.start, to_light));
           fr.active.lanes[fr.lanes] = -1;
           fr.pixel_of[fr.lanes] = cs.pixel;
-          if (++fr.lanes == W) flush(fr);
+          fr.shadow_of[fr.lanes] = c * static_cast<size_t>(fr.rays) + static_cast<size_t>(j);
+          if (++fr.lanes == W) flush(f);
         }
       }
     }
-    for (FrameRays& fr : frames) {
-      if (fr.lanes) flush(fr);
+    for (size_t f = 0; f < frames.size(); ++f) {
+      if (frames[f].lanes) flush(f);
     }
     traced_total += traced;
     band_done(static_cast<double>(++bands_done) / bands);
@@ -636,14 +646,13 @@ bool add_sunlit_samples(const SunCache& cache, std::span<const Light> suns, cons
 // One frame re-shaded for the sun alone into `film`, whose other layers (surface data, albedo, emission, the
 // scene's own lights) a full render of the same hits already holds: beauty, ambient and the sun's layers,
 // summed and averaged exactly as render_hits does (the colour: ambient + emission, then each light in turn;
-// the pixel's samples in order, times 1/spp), from the sun's illuminate() and shadow rays and the cache. The
-// sun's sunlit samples are added to `sunlit` as they are counted. `hits` must hold surface records unless the
-// mode is Phong.
-template <int W>
-void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const Accel& accel,
+// the pixel's samples in order, times 1/spp), from the sun's illuminate(), the cache, and `visible`: per
+// shadow sample c · rays + j, whether the sun's ray reaches it (trace_sun_rays; 0 where it was not traced);
+// unread when the sun is off. The sun's sunlit samples are added to `sunlit` as they are counted. `hits` must
+// hold surface records unless the mode is Phong.
+void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const uint8_t* visible,
                      const RenderOptions& render, const Viewer& viewer, Color background, Color ambient_light,
-                     int bands, tbb::task_arena& arena, Film& film, std::vector<uint32_t>& sunlit,
-                     uint64_t& shadow_rays) {
+                     int bands, tbb::task_arena& arena, Film& film, std::vector<uint32_t>& sunlit) {
   const int rays = shadow_ray_count(sun);
   const int spp = hits.spp;
   const size_t own = cache.own_lights;
@@ -658,15 +667,119 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     ambient_of[k] = ambient_reflection(cache.constants[k].ka, ambient_light, render.shading.normalization);
     unlit_of[k] = ambient_of[k] + cache.constants[k].emission;
   }
-  // A distant light's sample does not depend on the point; without a disc, not on the sample point either.
-  const bool soft = is_area_light(sun);
-  const Vec3 hard_to_light = sample_light(sun, Vec3(0.0f), Vec2(0.5f)).to_light;
-  std::atomic<uint64_t> traced_total{0};
-  // A band is done in chunks of blocks holding at most kChunkShadowSamples shadow samples: rays and the sun's
-  // light block by block (coherent packets), then the sums row by row (the film and tallies written in order).
+  // A pixel's sums into the film and its sunlit samples into `sunlit`, its covered samples' records from cached
+  // sample c on: the colour as shade_packet forms it (ambient + emission, then each light in turn; the samples
+  // in order, × 1/spp). add_sun(c, diffuse, specular, visibility, lit) adds cached sample c's sun: the light
+  // and visibility summed over its rays (then × 1/rays here) and its sunlit rays.
+  const auto sum_pixel = [&](size_t pixel, size_t c, const auto& add_sun) {
+    Vec4 beauty(0.0f);
+    Color ambient(0.0f), diffuse(0.0f), specular(0.0f);
+    float visibility = 0.0f;
+    uint32_t lit = 0;
+    for (int s = 0; s < spp; ++s) {
+      if (!cache.covered[pixel * spp + s]) {
+        beauty += Vec4(background, 0.0f);
+        continue;
+      }
+      const uint32_t k = cache.constants_of[c];
+      Color colour = unlit_of[k];
+      Color sun_diffuse(0.0f), sun_specular(0.0f);
+      float sun_visibility = 0.0f;
+      if (sun.enabled) {
+        add_sun(c, sun_diffuse, sun_specular, sun_visibility, lit);
+        if (rays > 1) {  // as shade_packet: × 1 is skipped
+          sun_diffuse *= ray_weight;
+          sun_specular *= ray_weight;
+          sun_visibility *= ray_weight;
+        }
+        colour += sun_diffuse + sun_specular;
+      }
+      for (size_t l = 0; l < own; ++l) {
+        if (cache.own_enabled[l]) colour += cache.own_light_colour[c * own + l];
+      }
+      beauty += Vec4(colour, 1.0f);
+      ambient += ambient_of[k];
+      diffuse += sun_diffuse;
+      specular += sun_specular;
+      visibility += sun_visibility;
+      ++c;
+    }
+    film.beauty[pixel] = beauty * pixel_weight;
+    if (has_ambient) film.ambient[pixel] = ambient * pixel_weight;
+    if (has_diffuse) film.light_diffuse[pixel] = diffuse * pixel_weight;  // light 0: the sun
+    if (has_specular) film.light_specular[pixel] = specular * pixel_weight;
+    if (has_visibility) film.light_visibility[pixel] = visibility * pixel_weight;
+    sunlit[pixel] += lit;
+    return c;
+  };
+
+  // A hard sun: one ray per sample, one direction. A band's cached samples in their order, kMaxLanes at a
+  // time, the sun's light evaluated lane-parallel where it arrives (illuminate_packet); then the pixels' sums
+  // in the same order.
+  if (!is_area_light(sun)) {
+    const auto band_hard = [&](int band) {
+      const size_t first = cache.band_begin[static_cast<size_t>(band)];
+      const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
+      std::vector<Color> sun_diffuse(sun.enabled ? end - first : 0), sun_specular(sun_diffuse.size());
+      if (sun.enabled && !cache.constants.empty()) {
+        SurfaceLanes lanes{};
+        ReflectionParams params[kMaxLanes];
+        std::fill(params, params + kMaxLanes, cache.constants[0].params);  // one normalisation in every lane
+        const Vec2 u[kMaxLanes] = {};  // unread: the sun has no disc
+        LightContribution contribution[kMaxLanes];
+        for (size_t c0 = first; c0 < end; c0 += kMaxLanes) {
+          const int n = static_cast<int>(std::min<size_t>(kMaxLanes, end - c0));
+          int32_t active[kMaxLanes] = {};
+          bool any = false;
+          for (int lane = 0; lane < n; ++lane) {
+            const size_t c = c0 + static_cast<size_t>(lane);
+            if (!visible[c]) continue;
+            active[lane] = -1;
+            any = true;
+            const CachedSample& cs = cache.samples[c];
+            if (phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
+              for (int k = 0; k < 3; ++k) {
+                lanes.position[k][lane] = cache.position[c][k];
+                lanes.shading_normal[k][lane] = cs.start.facing_normal[k];
+                lanes.geometric_normal[k][lane] = cs.start.geometric_normal[k];
+              }
+            } else {
+              lanes.set(lane, hits.surfaces[static_cast<size_t>(cs.pixel) * spp + cs.sample]);
+            }
+            params[lane] = cache.constants[cache.constants_of[c]].params;
+          }
+          if (!any) continue;
+          illuminate_packet(active, lanes, params, sun, u, viewer, mode, contribution);
+          for (int lane = 0; lane < n; ++lane) {
+            if (!active[lane]) continue;
+            sun_diffuse[c0 + lane - first] = contribution[lane].diffuse;
+            sun_specular[c0 + lane - first] = contribution[lane].specular;
+          }
+        }
+      }
+      const auto add_sun = [&](size_t c, Color& d, Color& sp, float& v, uint32_t& lit) {
+        if (!visible[c]) return;
+        d += sun_diffuse[c - first];
+        sp += sun_specular[c - first];
+        v += 1.0f;
+        ++lit;
+      };
+      size_t c = first;
+      for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
+        for (int y = y0; y < y1; ++y) {
+          for (int x = x0; x < x1; ++x) c = sum_pixel(film.index(x, y), c, add_sun);
+        }
+      });
+    };
+    arena.execute([&] { tbb::parallel_for(0, bands, band_hard); });
+    return;
+  }
+
+  // A soft sun: a band is done in chunks of blocks holding at most kChunkShadowSamples shadow samples: the
+  // sun's light block by block, then the sums row by row (the film and tallies written in order).
   constexpr int kChunkShadowSamples = 1 << 14;
   const int samples_per_block = kBlock * kBlock * spp * rays;
-  const int chunk_width = kBlock * std::max(1, kChunkShadowSamples / samples_per_block);
+  const int chunk_width = kBlock * std::clamp(kChunkShadowSamples / samples_per_block, 1, band_count(film.width));
   const auto band_pixels = [&](int band) {
     // The chunk's shadow samples, in order: blocks, covered pixel samples, then shadow rays j. Only those that
     // reach the sun are shaded: shade_packet adds nothing of the others.
@@ -679,18 +792,6 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     // Per pixel of the chunk, [row · chunk_width + column]: its first shadow sample and first cached sample.
     std::vector<uint32_t> first_shadow(static_cast<size_t>(kBlock * chunk_width));
     std::vector<size_t> first_cached(first_shadow.size());
-    RayPacket<W> packet;
-    LaneMask<W> active;
-    uint32_t shadow_of[W];
-    int lanes = 0;
-    uint64_t traced = 0;
-    const auto flush = [&] {
-      accel.occluded(packet, active);
-      for (int lane = 0; lane < lanes; ++lane) shadow[shadow_of[lane]].visible = !packet.occluded(lane);
-      traced += static_cast<uint64_t>(lanes);
-      active = {};
-      lanes = 0;
-    };
     // A soft sun's rays of one sample, evaluated together: the sample's record in every lane.
     SurfaceLanes ray_surface;
     ReflectionParams ray_params[kMaxLanes];
@@ -700,7 +801,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     size_t next = cache.band_begin[static_cast<size_t>(band)];
     for (int cx0 = 0; cx0 < film.width; cx0 += chunk_width) {
       const int cx1 = std::min(cx0 + chunk_width, film.width);
-      // The sun's shadow rays, with the facing test and the rays of shade_packet.
+      // Which shadow samples the sun reaches; a soft sun's light at each.
       uint32_t e = 0;
       for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
         for (int y = y0; y < y1; ++y) {
@@ -714,20 +815,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               const size_t c = next++;
               const CachedSample& cs = cache.samples[c];
               if (!sun.enabled) continue;
-              const auto trace_towards = [&](uint32_t shadow_index, Vec3 to_light) {
-                if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) return;  // facing away: no ray
-                packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));
-                active.lanes[lanes] = -1;
-                shadow_of[lanes] = shadow_index;
-                if (++lanes == W) flush();
-              };
-              if (!soft) {
-                for (int j = 0; j < rays; ++j, ++e) {
-                  shadow[e].visible = false;
-                  trace_towards(e, hard_to_light);
-                }
-                continue;
-              }
+              const uint8_t* visible_of_c = visible + c * static_cast<size_t>(rays);
               // Each ray has its own direction in the sun's disc: the sun's light now, as shade_packet has it
               // (rather than sample the disc twice), kMaxLanes rays at a time lane-parallel (illuminate_packet).
               for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) {
@@ -751,129 +839,35 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
                 illuminate_packet(n, ray_surface, ray_params, sun, ray_u, viewer, mode, ray_light);
                 for (int k = 0; k < n; ++k, ++e) {
                   ShadowSample& ss = shadow[e];
-                  ss.visible = false;
+                  ss.visible = visible_of_c[j0 + k] != 0;
                   ss.u = ray_u[k];
                   ss.diffuse = ray_light[k].diffuse;
                   ss.specular = ray_light[k].specular;
-                  trace_towards(e, ray_light[k].at_hit.to_light);
                 }
               }
             }
           }
         }
       }
-      if (lanes) flush();
-
-      // The hard sun's light where it arrives, in the same order (apart from the sums: none lives across the
-      // calls).
-      if (sun.enabled && !soft) {
-        // The sunlit samples in packets of up to kMaxLanes, evaluated lane-parallel (illuminate_packet).
-        SurfaceLanes lane_surface;
-        ReflectionParams lane_params[kMaxLanes];
-        Vec2 lane_u[kMaxLanes];
-        uint32_t lane_shadow[kMaxLanes];
-        int filled = 0;
-        const auto evaluate = [&] {
-          LightContribution contribution[kMaxLanes];
-          illuminate_packet(filled, lane_surface, lane_params, sun, lane_u, viewer, mode, contribution);
-          for (int lane = 0; lane < filled; ++lane) {
-            shadow[lane_shadow[lane]].diffuse = contribution[lane].diffuse;
-            shadow[lane_shadow[lane]].specular = contribution[lane].specular;
-          }
-          filled = 0;
-        };
-        size_t c = first_cached[0];
-        e = 0;
-        for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
-          for (int y = y0; y < y1; ++y) {
-            for (int x = x0; x < std::min(x0 + kBlock, cx1); ++x) {
-              const size_t pixel = film.index(x, y);
-              for (int s = 0; s < spp; ++s) {
-                const size_t i = pixel * spp + s;
-                if (!cache.covered[i]) continue;
-                const CachedSample& cs = cache.samples[c];
-                for (int j = 0; j < rays; ++j, ++e) {
-                  if (!shadow[e].visible) continue;
-                  if (phong) {
-                    for (int k = 0; k < 3; ++k) {
-                      lane_surface.position[k][filled] = cache.position[c][k];
-                      lane_surface.shading_normal[k][filled] = cs.start.facing_normal[k];
-                      lane_surface.geometric_normal[k][filled] = cs.start.geometric_normal[k];
-                    }
-                  } else {
-                    lane_surface.set(filled, hits.surfaces[i]);
-                  }
-                  lane_params[filled] = cache.constants[cache.constants_of[c]].params;
-                  lane_u[filled] = shadow[e].u;
-                  lane_shadow[filled] = e;
-                  if (++filled == kMaxLanes) evaluate();
-                }
-                ++c;
-              }
-            }
-          }
-        }
-        if (filled) evaluate();
-      }
-
       // The pixels' sums, row by row, into the film.
       for (int y = y0; y < y1; ++y) {
         for (int x = cx0; x < cx1; ++x) {
-          const size_t pixel = film.index(x, y);
           const size_t local = static_cast<size_t>(y - y0) * chunk_width + (x - cx0);
-          size_t c = first_cached[local];
           uint32_t se = first_shadow[local];
-          Vec4 beauty(0.0f);
-          Color ambient(0.0f), diffuse(0.0f), specular(0.0f);
-          float visibility = 0.0f;
-          uint32_t lit = 0;
-          for (int s = 0; s < spp; ++s) {
-            if (!cache.covered[pixel * spp + s]) {
-              beauty += Vec4(background, 0.0f);
-              continue;
+          sum_pixel(film.index(x, y), first_cached[local], [&](size_t, Color& d, Color& sp, float& v, uint32_t& lit) {
+            for (int j = 0; j < rays; ++j, ++se) {
+              if (!shadow[se].visible) continue;
+              d += shadow[se].diffuse;
+              sp += shadow[se].specular;
+              v += 1.0f;
+              ++lit;
             }
-            const uint32_t k = cache.constants_of[c];
-            Color colour = unlit_of[k];
-            Color sun_diffuse(0.0f), sun_specular(0.0f);
-            float sun_visibility = 0.0f;
-            if (sun.enabled) {
-              for (int j = 0; j < rays; ++j, ++se) {
-                if (!shadow[se].visible) continue;
-                sun_diffuse += shadow[se].diffuse;
-                sun_specular += shadow[se].specular;
-                sun_visibility += 1.0f;
-                ++lit;
-              }
-              if (rays > 1) {  // as shade_packet: × 1 is skipped
-                sun_diffuse *= ray_weight;
-                sun_specular *= ray_weight;
-                sun_visibility *= ray_weight;
-              }
-              colour += sun_diffuse + sun_specular;
-            }
-            for (size_t l = 0; l < own; ++l) {
-              if (cache.own_enabled[l]) colour += cache.own_light_colour[c * own + l];
-            }
-            beauty += Vec4(colour, 1.0f);
-            ambient += ambient_of[k];
-            diffuse += sun_diffuse;
-            specular += sun_specular;
-            visibility += sun_visibility;
-            ++c;
-          }
-          film.beauty[pixel] = beauty * pixel_weight;
-          if (has_ambient) film.ambient[pixel] = ambient * pixel_weight;
-          if (has_diffuse) film.light_diffuse[pixel] = diffuse * pixel_weight;  // light 0: the sun
-          if (has_specular) film.light_specular[pixel] = specular * pixel_weight;
-          if (has_visibility) film.light_visibility[pixel] = visibility * pixel_weight;
-          sunlit[pixel] += lit;
+          });
         }
       }
     }
-    traced_total += traced;
   };
   arena.execute([&] { tbb::parallel_for(0, bands, band_pixels); });
-  shadow_rays += traced_total.load();
 }
 
 }  // namespace
@@ -992,6 +986,12 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   const Color background = render.background.value_or(scene.background);
   const uint32_t samples_per_pixel = counts.samples_per_pixel();
   Film film;
+  // Frames re-shaded for the sun alone: their suns' visibility, traced ahead for frames [visibility_first,
+  // visibility_end), per frame with the sun up a slot of visibility_stride bytes (shade_sun_frame's `visible`).
+  std::vector<uint8_t> visibility;
+  std::vector<int> visibility_slot;  // [k − visibility_first]: the frame's slot, or −1 (the sun is down)
+  int visibility_first = 0, visibility_end = 0;
+  size_t visibility_stride = 0;
   for (int k = 0; k < total; ++k) {
     if (cancelled()) {
       st.cancelled = true;
@@ -1001,9 +1001,9 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     scene.lights[0] = study_sun_light(frame, options);
     render.shading.ambient_light = own_ambient + (frame.sun_up ? options.sky_ambient : Color(0.0f));
     if (!shade) {
-      // No images wanted: only the sun's shadow rays, of up to kMapFrameGroup frames together.
+      // No images wanted: only the sun's shadow rays, of up to kFrameGroup frames together.
       const auto frame_start = Clock::now();
-      const int group_begin = k, group_end = std::min(total, k + kMapFrameGroup);
+      const int group_begin = k, group_end = std::min(total, k + kFrameGroup);
       std::vector<Light> suns;
       for (int g = group_begin; g < group_end; ++g) {
         if (frames[mine[g]].sun_up) suns.push_back(study_sun_light(frames[mine[g]], options));
@@ -1011,12 +1011,12 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       const auto band_done = [&](double share) {
         report(StudyProgress::Phase::rendering_frames, group_begin, share * (group_end - group_begin), false);
       };
-      const bool done = suns.empty() || (wide ? add_sunlit_samples<16>(cache, suns, accel, counts.width, render.seed,
-                                                                         bands, arena, cancelled, band_done,
-                                                                         counts.sunlit, st.shadow_rays)
-                                              : add_sunlit_samples<8>(cache, suns, accel, counts.width, render.seed,
-                                                                        bands, arena, cancelled, band_done,
-                                                                        counts.sunlit, st.shadow_rays));
+      const auto seen = [&](size_t, uint32_t pixel, size_t, bool visible) { counts.sunlit[pixel] += visible ? 1u : 0u; };
+      const bool done =
+          suns.empty() || (wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena, seen,
+                                                     cancelled, band_done, st.shadow_rays)
+                                : trace_sun_rays<8>(cache, suns, accel, counts.width, render.seed, bands, arena, seen,
+                                                    cancelled, band_done, st.shadow_rays));
       st.frames_seconds += seconds_since(frame_start);
       if (!done) {
         st.cancelled = true;
@@ -1033,14 +1033,42 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     };
     const auto frame_start = Clock::now();
     if (st.sun_only_shading && k > 0) {
-      // The first frame's full shading left every layer that does not change in the film.
-      if (wide) {
-        shade_sun_frame<16>(cache, hits, scene.lights[0], accel, render, viewer, background,
-                            *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
-      } else {
-        shade_sun_frame<8>(cache, hits, scene.lights[0], accel, render, viewer, background,
-                           *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+      if (k >= visibility_end) {
+        // The sun's shadow rays of this frame and the next ones, traced together.
+        const size_t rays = static_cast<size_t>(shadow_ray_count(scene.lights[0]));
+        const size_t per_frame = std::max<size_t>(1, cache.samples.size() * rays);
+        const int group = static_cast<int>(std::clamp<size_t>(kVisibilityBytes / per_frame, 1, kFrameGroup));
+        visibility_first = k;
+        visibility_end = std::min(total, k + group);
+        std::vector<Light> suns;
+        visibility_slot.assign(static_cast<size_t>(visibility_end - k), -1);
+        for (int g = k; g < visibility_end; ++g) {
+          const Light sun = study_sun_light(frames[mine[g]], options);
+          if (!sun.enabled) continue;
+          visibility_slot[static_cast<size_t>(g - k)] = static_cast<int>(suns.size());
+          suns.push_back(sun);
+        }
+        visibility_stride = per_frame;
+        visibility.assign(suns.size() * per_frame, 0);
+        const auto seen = [&](size_t f, uint32_t, size_t shadow, bool visible) {
+          visibility[f * per_frame + shadow] = visible ? 1 : 0;
+        };
+        const auto no_progress = [](double) {};
+        const bool traced =
+            suns.empty() || (wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena,
+                                                       seen, cancelled, no_progress, st.shadow_rays)
+                                  : trace_sun_rays<8>(cache, suns, accel, counts.width, render.seed, bands, arena,
+                                                      seen, cancelled, no_progress, st.shadow_rays));
+        if (!traced) {
+          st.cancelled = true;
+          break;
+        }
       }
+      // The first frame's full shading left every layer that does not change in the film.
+      const int slot = visibility_slot[static_cast<size_t>(k - visibility_first)];
+      const uint8_t* visible = slot < 0 ? nullptr : visibility.data() + static_cast<size_t>(slot) * visibility_stride;
+      shade_sun_frame(cache, hits, scene.lights[0], visible, render, viewer, background, *render.shading.ambient_light,
+                      bands, arena, film, counts.sunlit);
       ++counts.frames;
       counts.sun_up_frames += frame.sun_up ? 1 : 0;
     } else {

@@ -470,10 +470,11 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
   // After its first frame a study re-shades only the sun over cached materials, surface layers and the scene's
   // own lights. Every frame's film must be the one render_hits makes of that frame, to the bit: every shading
   // mode, a hard sun at 2 samples per pixel and a soft one at 3 rays per sample, the sun up and down (06:00 and
-  // 18:00 are night in a Zurich December, 09:00-15:00 day).
+  // 18:00 are night in a Zurich December, 09:00-15:00 day). Every 30 minutes: the frames after the first take
+  // their sun's visibility from shadow rays traced 16 frames at a time, so this spans two groups.
   for (ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
     for (double diameter : {0.0, 0.53}) {
-      StudyOptions o = zurich_study({2024, 12, 21}, 6 * 60, 18 * 60, 180);
+      StudyOptions o = zurich_study({2024, 12, 21}, 6 * 60, 18 * 60, 30);
       o.render.width = 64;
       o.render.height = 48;
       o.render.spp = diameter > 0.0 ? 1 : 2;
@@ -489,7 +490,7 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
       ASSERT_EQ(scene.lights.size(), 3u);
       const Accel accel(scene);
       const std::vector<StudyFrame> frames = study_frames(o);
-      ASSERT_EQ(frames.size(), 5u);
+      ASSERT_EQ(frames.size(), 25u);
       std::vector<Film> films;
       StudyStats stats;
       const SunHoursCounts counts =
@@ -522,10 +523,11 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
       EXPECT_EQ(counts.sunlit, sunlit);  // the tallies are the reference films' visibility
       // The test sees what it means to: sun and shadow, night frames, the lamp's light, the checker's colours.
       EXPECT_FALSE(frames[0].sun_up);
-      EXPECT_TRUE(frames[2].sun_up);
+      EXPECT_TRUE(frames[12].sun_up);
+      EXPECT_FALSE(frames[24].sun_up);
       EXPECT_GT(lit_pixels, 0u);
       EXPECT_GT(shadowed_pixels, 0u);
-      const Film& noon = films[2];
+      const Film& noon = films[12];
       const size_t pixels = noon.pixel_count();
       float lamp = 0.0f;
       std::set<float> albedo_reds;

@@ -57,6 +57,11 @@ void illuminate(const SurfacePoint& sp, const ReflectionParams& params, const Li
 void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams* params, const Light& light,
                        const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c);
 
+/// illuminate_packet for the lanes of kMaxLanes whose `active` is −1 (the others, 0, are neither read for their
+/// result nor written in `c`); all kMaxLanes of `params` must have the same normalization.
+void illuminate_packet(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params,
+                       const Light& light, const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c);
+
 /// The shading normal the mode uses at the hit itself (face normal for flat shading).
 inline Vec3 mode_normal(const SurfacePoint& sp, ShadingMode mode) {
   return mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;
