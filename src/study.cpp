@@ -353,9 +353,9 @@ namespace {
 constexpr int kBlock = 4;
 
 // Frames whose shadow rays are traced together (trace_sun_rays): measured 30-37% less CPU time than one frame
-// at a time on the million-triangle scenes, a little more from 4 to 8 to 16. Frames with images keep their
-// visibility, a byte per shadow sample, meanwhile: the group is smaller where it would take more than
-// kVisibilityBytes.
+// at a time on the million-triangle scenes, a little more from 4 to 8 to 16. Frames with images under a hard
+// sun keep their visibility, a byte per cached sample, until they are shaded: the group is smaller where that
+// would take more than kVisibilityBytes (images of more than 4M samples).
 constexpr int kFrameGroup = 16;
 constexpr size_t kVisibilityBytes = size_t(64) << 20;
 
@@ -646,13 +646,16 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
 // One frame re-shaded for the sun alone into `film`, whose other layers (surface data, albedo, emission, the
 // scene's own lights) a full render of the same hits already holds: beauty, ambient and the sun's layers,
 // summed and averaged exactly as render_hits does (the colour: ambient + emission, then each light in turn;
-// the pixel's samples in order, times 1/spp), from the sun's illuminate(), the cache, and `visible`: per
-// shadow sample c · rays + j, whether the sun's ray reaches it (trace_sun_rays; 0 where it was not traced);
-// unread when the sun is off. The sun's sunlit samples are added to `sunlit` as they are counted. `hits` must
-// hold surface records unless the mode is Phong.
+// the pixel's samples in order, times 1/spp), from the sun's illuminate(), the cache, and for a hard sun
+// `visible`: per cached sample, whether the sun's ray reaches it (trace_sun_rays; 0 where it was not traced),
+// unread when the sun is off. A soft sun's shadow rays are traced here, each in the direction its illuminate()
+// gives (sampling the disc once). The sun's sunlit samples are added to `sunlit` as they are counted. `hits`
+// must hold surface records unless the mode is Phong.
+template <int W>
 void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const uint8_t* visible,
-                     const RenderOptions& render, const Viewer& viewer, Color background, Color ambient_light,
-                     int bands, tbb::task_arena& arena, Film& film, std::vector<uint32_t>& sunlit) {
+                     const Accel& accel, const RenderOptions& render, const Viewer& viewer, Color background,
+                     Color ambient_light, int bands, tbb::task_arena& arena, Film& film, std::vector<uint32_t>& sunlit,
+                     uint64_t& shadow_rays) {
   const int rays = shadow_ray_count(sun);
   const int spp = hits.spp;
   const size_t own = cache.own_lights;
@@ -780,11 +783,11 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
   constexpr int kChunkShadowSamples = 1 << 14;
   const int samples_per_block = kBlock * kBlock * spp * rays;
   const int chunk_width = kBlock * std::clamp(kChunkShadowSamples / samples_per_block, 1, band_count(film.width));
+  std::atomic<uint64_t> traced_total{0};
   const auto band_pixels = [&](int band) {
     // The chunk's shadow samples, in order: blocks, covered pixel samples, then shadow rays j. Only those that
     // reach the sun are shaded: shade_packet adds nothing of the others.
     struct ShadowSample {
-      Vec2 u{0.5f};
       bool visible = false;
       Color diffuse{0.0f}, specular{0.0f};  // the sun's light, where visible
     };
@@ -792,6 +795,18 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     // Per pixel of the chunk, [row · chunk_width + column]: its first shadow sample and first cached sample.
     std::vector<uint32_t> first_shadow(static_cast<size_t>(kBlock * chunk_width));
     std::vector<size_t> first_cached(first_shadow.size());
+    RayPacket<W> packet;
+    LaneMask<W> active;
+    uint32_t shadow_of[W];
+    int lanes = 0;
+    uint64_t traced = 0;
+    const auto flush = [&] {
+      accel.occluded(packet, active);
+      for (int lane = 0; lane < lanes; ++lane) shadow[shadow_of[lane]].visible = !packet.occluded(lane);
+      traced += static_cast<uint64_t>(lanes);
+      active = {};
+      lanes = 0;
+    };
     // A soft sun's rays of one sample, evaluated together: the sample's record in every lane.
     SurfaceLanes ray_surface;
     ReflectionParams ray_params[kMaxLanes];
@@ -801,7 +816,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     size_t next = cache.band_begin[static_cast<size_t>(band)];
     for (int cx0 = 0; cx0 < film.width; cx0 += chunk_width) {
       const int cx1 = std::min(cx0 + chunk_width, film.width);
-      // Which shadow samples the sun reaches; a soft sun's light at each.
+      // The sun's light at each shadow sample, and its shadow rays (the facing test and rays of shade_packet).
       uint32_t e = 0;
       for (int x0 = cx0; x0 < cx1; x0 += kBlock) {
         for (int y = y0; y < y1; ++y) {
@@ -815,7 +830,6 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               const size_t c = next++;
               const CachedSample& cs = cache.samples[c];
               if (!sun.enabled) continue;
-              const uint8_t* visible_of_c = visible + c * static_cast<size_t>(rays);
               // Each ray has its own direction in the sun's disc: the sun's light now, as shade_packet has it
               // (rather than sample the disc twice), kMaxLanes rays at a time lane-parallel (illuminate_packet).
               for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) {
@@ -839,16 +853,23 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
                 illuminate_packet(n, ray_surface, ray_params, sun, ray_u, viewer, mode, ray_light);
                 for (int k = 0; k < n; ++k, ++e) {
                   ShadowSample& ss = shadow[e];
-                  ss.visible = visible_of_c[j0 + k] != 0;
-                  ss.u = ray_u[k];
+                  ss.visible = false;
                   ss.diffuse = ray_light[k].diffuse;
                   ss.specular = ray_light[k].specular;
+                  const Vec3 to_light = ray_light[k].at_hit.to_light;
+                  if (!(glm::dot(cs.start.facing_normal, to_light) > 0.0f)) continue;  // facing away: no ray
+                  packet.set_ray(lanes, sun_shadow_ray(cs.start, to_light));
+                  active.lanes[lanes] = -1;
+                  shadow_of[lanes] = e;
+                  if (++lanes == W) flush();
                 }
               }
             }
           }
         }
       }
+      if (lanes) flush();
+
       // The pixels' sums, row by row, into the film.
       for (int y = y0; y < y1; ++y) {
         for (int x = cx0; x < cx1; ++x) {
@@ -866,8 +887,10 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
         }
       }
     }
+    traced_total += traced;
   };
   arena.execute([&] { tbb::parallel_for(0, bands, band_pixels); });
+  shadow_rays += traced_total.load();
 }
 
 }  // namespace
@@ -1033,10 +1056,11 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     };
     const auto frame_start = Clock::now();
     if (st.sun_only_shading && k > 0) {
-      if (k >= visibility_end) {
-        // The sun's shadow rays of this frame and the next ones, traced together.
-        const size_t rays = static_cast<size_t>(shadow_ray_count(scene.lights[0]));
-        const size_t per_frame = std::max<size_t>(1, cache.samples.size() * rays);
+      // A hard sun's shadow rays of this frame and the next ones are traced together; a soft sun's are traced
+      // as its frame is shaded (each ray's direction is its illuminate()'s, which a frame evaluates anyway).
+      const bool trace_ahead = !is_area_light(scene.lights[0]);
+      if (trace_ahead && k >= visibility_end) {
+        const size_t per_frame = std::max<size_t>(1, cache.samples.size());
         const int group = static_cast<int>(std::clamp<size_t>(kVisibilityBytes / per_frame, 1, kFrameGroup));
         visibility_first = k;
         visibility_end = std::min(total, k + group);
@@ -1065,10 +1089,15 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
         }
       }
       // The first frame's full shading left every layer that does not change in the film.
-      const int slot = visibility_slot[static_cast<size_t>(k - visibility_first)];
+      const int slot = trace_ahead ? visibility_slot[static_cast<size_t>(k - visibility_first)] : -1;
       const uint8_t* visible = slot < 0 ? nullptr : visibility.data() + static_cast<size_t>(slot) * visibility_stride;
-      shade_sun_frame(cache, hits, scene.lights[0], visible, render, viewer, background, *render.shading.ambient_light,
-                      bands, arena, film, counts.sunlit);
+      if (wide) {
+        shade_sun_frame<16>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
+                            *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+      } else {
+        shade_sun_frame<8>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
+                           *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+      }
       ++counts.frames;
       counts.sun_up_frames += frame.sun_up ? 1 : 0;
     } else {
