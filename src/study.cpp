@@ -716,6 +716,22 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     return c;
   };
 
+  // Cached sample c's record and reflection parameters into lane `lane` of `lanes` and `params`, as
+  // illuminate_packet reads them.
+  const auto set_lane = [&](SurfaceLanes& lanes, ReflectionParams* params, int lane, size_t c) {
+    const CachedSample& cs = cache.samples[c];
+    if (phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
+      for (int k = 0; k < 3; ++k) {
+        lanes.position[k][lane] = cache.position[c][k];
+        lanes.shading_normal[k][lane] = cs.start.facing_normal[k];
+        lanes.geometric_normal[k][lane] = cs.start.geometric_normal[k];
+      }
+    } else {
+      lanes.set(lane, hits.surfaces[static_cast<size_t>(cs.pixel) * spp + cs.sample]);
+    }
+    params[lane] = cache.constants[cache.constants_of[c]].params;
+  };
+
   // A hard sun: one ray per sample, one direction. A band's cached samples in their order, kMaxLanes at a
   // time, the sun's light evaluated lane-parallel where it arrives (illuminate_packet); then the pixels' sums
   // in the same order.
@@ -739,17 +755,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
             if (!visible[c]) continue;
             active[lane] = -1;
             any = true;
-            const CachedSample& cs = cache.samples[c];
-            if (phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
-              for (int k = 0; k < 3; ++k) {
-                lanes.position[k][lane] = cache.position[c][k];
-                lanes.shading_normal[k][lane] = cs.start.facing_normal[k];
-                lanes.geometric_normal[k][lane] = cs.start.geometric_normal[k];
-              }
-            } else {
-              lanes.set(lane, hits.surfaces[static_cast<size_t>(cs.pixel) * spp + cs.sample]);
-            }
-            params[lane] = cache.constants[cache.constants_of[c]].params;
+            set_lane(lanes, params, lane, c);
           }
           if (!any) continue;
           illuminate_packet(active, lanes, params, sun, u, viewer, mode, contribution);
@@ -832,18 +838,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               if (!sun.enabled) continue;
               // Each ray has its own direction in the sun's disc: the sun's light now, as shade_packet has it
               // (rather than sample the disc twice), kMaxLanes rays at a time lane-parallel (illuminate_packet).
-              for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) {
-                if (phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
-                  for (int k = 0; k < 3; ++k) {
-                    ray_surface.position[k][lane] = cache.position[c][k];
-                    ray_surface.shading_normal[k][lane] = cs.start.facing_normal[k];
-                    ray_surface.geometric_normal[k][lane] = cs.start.geometric_normal[k];
-                  }
-                } else {
-                  ray_surface.set(lane, hits.surfaces[pixel * spp + s]);
-                }
-                ray_params[lane] = cache.constants[cache.constants_of[c]].params;
-              }
+              for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) set_lane(ray_surface, ray_params, lane, c);
               for (int j0 = 0; j0 < rays; j0 += kMaxLanes) {
                 const int n = std::min(kMaxLanes, rays - j0);
                 for (int k = 0; k < n; ++k) {
