@@ -398,10 +398,11 @@ struct SunCache {
   std::vector<uint8_t> own_enabled;  // a light switched off adds nothing to the colour, not even a zero
 };
 
-// Bytes the cache takes per pixel sample (an upper bound), without (map only) or with the shading constants.
+// Bytes the cache takes per pixel sample (an upper bound), without (map only) or with the shading constants
+// (and a group's visibility, a byte per frame).
 size_t cache_bytes_per_sample(bool shading, size_t own_lights) {
   return sizeof(CachedSample) + (shading ? sizeof(SunCache::Constants) + sizeof(uint32_t) + sizeof(Vec3) + 1 +
-                                               own_lights * sizeof(Color)
+                                               own_lights * sizeof(Color) + kFrameGroup
                                          : 0);
 }
 
@@ -555,7 +556,8 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
 // it would alone; the frames take turns sample by sample, so a frame's packet is traced next to the other
 // frames' packets from the same origins, whose rays go nearly the same way and visit the same BVH nodes while
 // they are still in cache. A band's samples are told from one thread. `band_done` is told the share of the
-// bands done. Returns false, part-way, when `cancelled()` turned true.
+// bands done, from the threads that did them (concurrently, and not always in order). Returns false,
+// part-way, when `cancelled()` turned true.
 template <int W, typename Seen, typename Cancelled, typename Progress>
 bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Accel& accel, int width,
                     uint32_t seed, int bands, tbb::task_arena& arena, const Seen& seen, const Cancelled& cancelled,
@@ -920,6 +922,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   // Progress: the primary trace counts as one frame's worth of work.
   std::mutex progress_mutex;
   auto last_report = start - std::chrono::seconds(1);
+  double last_fraction = 0.0;  // bands report from several threads, not in order: the share never falls
   const int total = static_cast<int>(mine.size());
   const auto report = [&](StudyProgress::Phase phase, int done, double within, bool force) {
     if (!options.progress) return;
@@ -932,7 +935,8 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     p.frames_done = done;
     p.frames_total = total;
     const double units = phase == StudyProgress::Phase::tracing_primary_hits ? within : 1.0 + done + within;
-    p.fraction = phase == StudyProgress::Phase::done ? 1.0 : std::clamp(units / (total + 1.0), 0.0, 1.0);
+    p.fraction = phase == StudyProgress::Phase::done ? 1.0 : std::clamp(units / (total + 1.0), last_fraction, 1.0);
+    last_fraction = p.fraction;
     p.elapsed_seconds = std::chrono::duration<double>(now - start).count();
     // The ETA from the frames' work so far (a map-only study reports within a group of frames, band by band).
     p.eta_seconds = phase == StudyProgress::Phase::rendering_frames && units > 1.0
@@ -1010,6 +1014,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   std::vector<int> visibility_slot;  // [k − visibility_first]: the frame's slot, or −1 (the sun is down)
   int visibility_first = 0, visibility_end = 0;
   size_t visibility_stride = 0;
+  std::vector<uint32_t> group_sunlit;  // a map-only group's tallies, until the group is done
   for (int k = 0; k < total; ++k) {
     if (cancelled()) {
       st.cancelled = true;
@@ -1029,7 +1034,9 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       const auto band_done = [&](double share) {
         report(StudyProgress::Phase::rendering_frames, group_begin, share * (group_end - group_begin), false);
       };
-      const auto seen = [&](size_t, uint32_t pixel, size_t, bool visible) { counts.sunlit[pixel] += visible ? 1u : 0u; };
+      // The group's tallies apart, so that a cancelled group adds nothing to the counts.
+      group_sunlit.assign(counts.pixel_count(), 0);
+      const auto seen = [&](size_t, uint32_t pixel, size_t, bool visible) { group_sunlit[pixel] += visible ? 1u : 0u; };
       const bool done =
           suns.empty() || (wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena, seen,
                                                      cancelled, band_done, st.shadow_rays)
@@ -1040,9 +1047,13 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
         st.cancelled = true;
         break;
       }
+      if (!suns.empty()) {
+        for (size_t p = 0; p < counts.pixel_count(); ++p) counts.sunlit[p] += group_sunlit[p];
+      }
       counts.frames += static_cast<uint32_t>(group_end - group_begin);
       counts.sun_up_frames += static_cast<uint32_t>(suns.size());
       k = group_end - 1;  // the loop's ++k moves on to the next group
+      scene.lights[0] = study_sun_light(frames[mine[k]], options);  // the last frame's, as frame by frame
       report(StudyProgress::Phase::rendering_frames, group_end, 0.0, group_end == total);
       continue;
     }
@@ -1072,12 +1083,13 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
         const auto seen = [&](size_t f, uint32_t, size_t shadow, bool visible) {
           visibility[f * per_frame + shadow] = visible ? 1 : 0;
         };
-        const auto no_progress = [](double) {};
+        // Frame k's progress: its share of the group's rays as half of its work.
+        const auto band_done = [&, k](double share) { report(StudyProgress::Phase::rendering_frames, k, 0.5 * share, false); };
         const bool traced =
             suns.empty() || (wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena,
-                                                       seen, cancelled, no_progress, st.shadow_rays)
+                                                       seen, cancelled, band_done, st.shadow_rays)
                                   : trace_sun_rays<8>(cache, suns, accel, counts.width, render.seed, bands, arena,
-                                                      seen, cancelled, no_progress, st.shadow_rays));
+                                                      seen, cancelled, band_done, st.shadow_rays));
         if (!traced) {
           st.cancelled = true;
           break;

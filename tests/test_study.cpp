@@ -19,6 +19,7 @@
 #include <map>
 #include <mutex>
 #include <thread>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <set>
@@ -338,6 +339,9 @@ TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
       EXPECT_EQ(shaded.sunlit, traced.sunlit) << static_cast<int>(mode) << " " << diameter;
       EXPECT_EQ(shaded.covered, traced.covered);
       EXPECT_EQ(shaded.sun_up_frames, traced.sun_up_frames);
+      ASSERT_EQ(frames.size(), 21u);  // more than one group
+      EXPECT_FALSE(frames[0].sun_up);
+      EXPECT_FALSE(frames.back().sun_up);
       EXPECT_EQ(traced.frames, frames.size());
       EXPECT_GT(traced.sun_up_frames, 0u);
       EXPECT_LT(traced.sun_up_frames, traced.frames);
@@ -350,6 +354,49 @@ TEST(Study, ShadowRaysAloneCountWhatTheShadedFramesCount) {
       EXPECT_LT(lit, possible);  // some shadow, some sun
     }
   }
+}
+
+TEST(Study, ACancelledStudyCountsWholeFramesOnly) {
+  // Cancelled at any moment, a study's counts hold whole frames: its tallies are those of a full run of the
+  // frames it counted (a map-only study traces 16 frames together and adds their tallies once all are done).
+  // The moment differs from run to run; the property holds at every one.
+  StudyOptions o = zurich_study({2024, 6, 21}, 5 * 60, 21 * 60, 5);
+  o.render.width = 320;
+  o.render.height = 240;
+  Scene scene = make_default_scene();
+  add_study_sun(scene, o);
+  const Accel accel(scene);
+  const std::vector<StudyFrame> frames = study_frames(o);
+  ASSERT_EQ(frames.size(), 193u);
+  bool cut_short = false;
+  for (int delay_ms : {2, 10, 30, 60}) {
+    std::atomic<bool> stop{false};
+    o.cancel = &stop;
+    StudyStats stats;
+    std::thread canceller([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      stop = true;
+    });
+    const SunHoursCounts cut = run_study(scene, accel, scene.cameras[0], frames, o, {}, &stats);
+    canceller.join();
+    o.cancel = nullptr;
+    if (!stats.cancelled) {
+      EXPECT_EQ(cut.frames, frames.size());
+      continue;
+    }
+    cut_short = cut_short || (cut.frames > 0 && cut.frames < frames.size());
+    ASSERT_LE(cut.frames, frames.size());
+    if (cut.frames == 0) {
+      EXPECT_EQ(cut.sun_up_frames, 0u);
+      EXPECT_EQ(std::count(cut.sunlit.begin(), cut.sunlit.end(), 0u), static_cast<long>(cut.sunlit.size()));
+      continue;
+    }
+    const std::vector<StudyFrame> counted(frames.begin(), frames.begin() + cut.frames);
+    const SunHoursCounts whole = run_study(scene, accel, scene.cameras[0], counted, o, {});
+    EXPECT_EQ(cut.sun_up_frames, whole.sun_up_frames) << delay_ms << " ms";
+    EXPECT_EQ(cut.sunlit, whole.sunlit) << delay_ms << " ms, " << cut.frames << " frames";
+  }
+  if (!cut_short) GTEST_SKIP() << "no run was cancelled part-way (the machine was too fast or too slow)";
 }
 
 TEST(Study, ProgressRisesToTheWholeStudyOnce) {

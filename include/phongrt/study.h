@@ -85,7 +85,7 @@ struct StudyOptions {
   uint64_t max_memory_bytes = 0;  ///< memory budget; hit records are cached up to a quarter of it (0 = default)
   FrameSlice slice;
   std::function<void(const StudyProgress&)> progress;  ///< at most every 0.1 s and at the end
-  const std::atomic<bool>* cancel = nullptr;                  ///< set it to stop between frames or tiles
+  const std::atomic<bool>* cancel = nullptr;                  ///< set it to stop between frames, tiles or bands of rows
 };
 
 /// One time step of a study.
