@@ -361,20 +361,25 @@ TEST(Study, ACancelledStudyCountsWholeFramesOnly) {
   // frames it counted (a map-only study traces 16 frames together and adds their tallies once all are done).
   // The moment differs from run to run; the property holds at every one.
   StudyOptions o = zurich_study({2024, 6, 21}, 5 * 60, 21 * 60, 5);
-  o.render.width = 320;
-  o.render.height = 240;
+  o.render.width = 200;
+  o.render.height = 150;
   Scene scene = make_default_scene();
   add_study_sun(scene, o);
   const Accel accel(scene);
   const std::vector<StudyFrame> frames = study_frames(o);
   ASSERT_EQ(frames.size(), 193u);
+  // Cancelled at shares of an uncancelled run's time (so also on slow, instrumented builds).
+  const auto start = std::chrono::steady_clock::now();
+  run_study(scene, accel, scene.cameras[0], frames, o, {});
+  const auto full = std::chrono::steady_clock::now() - start;
   bool cut_short = false;
-  for (int delay_ms : {2, 10, 30, 60}) {
+  for (double share : {0.2, 0.4, 0.6, 0.8}) {
+    const auto delay = std::chrono::duration_cast<std::chrono::microseconds>(full * share);
     std::atomic<bool> stop{false};
     o.cancel = &stop;
     StudyStats stats;
     std::thread canceller([&] {
-      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      std::this_thread::sleep_for(delay);
       stop = true;
     });
     const SunHoursCounts cut = run_study(scene, accel, scene.cameras[0], frames, o, {}, &stats);
@@ -393,10 +398,10 @@ TEST(Study, ACancelledStudyCountsWholeFramesOnly) {
     }
     const std::vector<StudyFrame> counted(frames.begin(), frames.begin() + cut.frames);
     const SunHoursCounts whole = run_study(scene, accel, scene.cameras[0], counted, o, {});
-    EXPECT_EQ(cut.sun_up_frames, whole.sun_up_frames) << delay_ms << " ms";
-    EXPECT_EQ(cut.sunlit, whole.sunlit) << delay_ms << " ms, " << cut.frames << " frames";
+    EXPECT_EQ(cut.sun_up_frames, whole.sun_up_frames) << share;
+    EXPECT_EQ(cut.sunlit, whole.sunlit) << share << " of the run, " << cut.frames << " frames";
   }
-  if (!cut_short) GTEST_SKIP() << "no run was cancelled part-way (the machine was too fast or too slow)";
+  if (!cut_short) GTEST_SKIP() << "no run was cancelled part-way (the machine's timing was too uneven)";
 }
 
 TEST(Study, ProgressRisesToTheWholeStudyOnce) {
