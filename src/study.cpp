@@ -1095,15 +1095,18 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
           break;
         }
       }
-      // The first frame's full shading left every layer that does not change in the film.
+      // The first frame's full shading left every layer that does not change in the film. A night frame after
+      // a night frame is the film as it is: no sun, and the same ambient light.
       const int slot = trace_ahead ? visibility_slot[static_cast<size_t>(k - visibility_first)] : -1;
       const uint8_t* visible = slot < 0 ? nullptr : visibility.data() + static_cast<size_t>(slot) * visibility_stride;
-      if (wide) {
-        shade_sun_frame<16>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
-                            *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
-      } else {
-        shade_sun_frame<8>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
-                           *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+      if (frame.sun_up || frames[mine[k - 1]].sun_up) {
+        if (wide) {
+          shade_sun_frame<16>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
+                              *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+        } else {
+          shade_sun_frame<8>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
+                             *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+        }
       }
       ++counts.frames;
       counts.sun_up_frames += frame.sun_up ? 1 : 0;
