@@ -790,7 +790,8 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
   // sun's light block by block, then the sums row by row (the film and tallies written in order).
   constexpr int kChunkShadowSamples = 1 << 14;
   const int samples_per_block = kBlock * kBlock * spp * rays;
-  const int chunk_width = kBlock * std::clamp(kChunkShadowSamples / samples_per_block, 1, band_count(film.width));
+  const int blocks_across = (film.width + kBlock - 1) / kBlock;
+  const int chunk_width = kBlock * std::clamp(kChunkShadowSamples / samples_per_block, 1, blocks_across);
   std::atomic<uint64_t> traced_total{0};
   const auto band_pixels = [&](int band) {
     // The chunk's shadow samples, in order: blocks, covered pixel samples, then shadow rays j. Only those that
