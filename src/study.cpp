@@ -1016,6 +1016,14 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   int visibility_first = 0, visibility_end = 0;
   size_t visibility_stride = 0;
   std::vector<uint32_t> group_sunlit;  // a map-only group's tallies, until the group is done
+  // trace_sun_rays at the machine's packet width; false when cancelled. No suns: nothing to trace.
+  const auto trace_suns = [&](const std::vector<Light>& suns, const auto& seen, const auto& band_done) {
+    if (suns.empty()) return true;
+    return wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena, seen, cancelled,
+                                     band_done, st.shadow_rays)
+                : trace_sun_rays<8>(cache, suns, accel, counts.width, render.seed, bands, arena, seen, cancelled,
+                                    band_done, st.shadow_rays);
+  };
   for (int k = 0; k < total; ++k) {
     if (cancelled()) {
       st.cancelled = true;
@@ -1038,11 +1046,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       // The group's tallies apart, so that a cancelled group adds nothing to the counts.
       group_sunlit.assign(counts.pixel_count(), 0);
       const auto seen = [&](size_t, uint32_t pixel, size_t, bool visible) { group_sunlit[pixel] += visible ? 1u : 0u; };
-      const bool done =
-          suns.empty() || (wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena, seen,
-                                                     cancelled, band_done, st.shadow_rays)
-                                : trace_sun_rays<8>(cache, suns, accel, counts.width, render.seed, bands, arena, seen,
-                                                    cancelled, band_done, st.shadow_rays));
+      const bool done = trace_suns(suns, seen, band_done);
       st.frames_seconds += seconds_since(frame_start);
       if (!done) {
         st.cancelled = true;
@@ -1086,12 +1090,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
         };
         // Frame k's progress: its share of the group's rays as half of its work.
         const auto band_done = [&, k](double share) { report(StudyProgress::Phase::rendering_frames, k, 0.5 * share, false); };
-        const bool traced =
-            suns.empty() || (wide ? trace_sun_rays<16>(cache, suns, accel, counts.width, render.seed, bands, arena,
-                                                       seen, cancelled, band_done, st.shadow_rays)
-                                  : trace_sun_rays<8>(cache, suns, accel, counts.width, render.seed, bands, arena,
-                                                      seen, cancelled, band_done, st.shadow_rays));
-        if (!traced) {
+        if (!trace_suns(suns, seen, band_done)) {
           st.cancelled = true;
           break;
         }
