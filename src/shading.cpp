@@ -3,6 +3,8 @@
 
 #include "phongrt/sampling.h"
 
+#include <algorithm>
+
 namespace phongrt {
 namespace {
 
@@ -43,6 +45,15 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
   }
   params.shininess = options.shininess.value_or(shininess);
   params.normalization = options.normalization;
+}
+
+void set_material_lane(ReflectionLanes& in, int lane, const ReflectionParams& params) {
+  for (int c = 0; c < 3; ++c) {
+    in.kd[c][lane] = params.kd[c];
+    in.ks[c][lane] = params.ks[c];
+  }
+  in.shininess[lane] = params.shininess;
+  in.phong_lobe[lane] = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;
 }
 
 namespace {
@@ -92,11 +103,8 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& s
         in.normal[c][lane] = n[c];
         in.to_viewer[c][lane] = to_viewer[c];
         in.to_light[c][lane] = 0.0f;
-        in.kd[c][lane] = params.kd[c];
-        in.ks[c][lane] = params.ks[c];
       }
-      in.shininess[lane] = params.shininess;
-      in.phong_lobe[lane] = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;
+      set_material_lane(in, lane, params);
     }
   }
 }
@@ -119,6 +127,32 @@ struct ContributionLanes {
   }
 };
 
+// Evaluation point e (of `points`) lit by `sample`: the model with the light's directions (written into `in`),
+// × its radiance, into the lanes' light; over gouraud's vertices blended as Color sums (0, then += weight · term
+// per vertex).
+template <int lanes>
+void light_point(int e, int points, LobeNormalization normalization, const LightSampleLanes& sample,
+                 const float* weight, ReflectionLanes& in, float (*diffuse)[kMaxLanes], float (*specular)[kMaxLanes]) {
+  for (int k = 0; k < 3; ++k) {
+    for (int lane = 0; lane < lanes; ++lane) in.to_light[k][lane] = sample.to_light[k][lane];
+  }
+  ReflectionLanesResult result;
+  reflect_light_lanes(lanes, normalization, in, result);
+  for (int k = 0; k < 3; ++k) {
+    for (int lane = 0; lane < lanes; ++lane) {
+      const float d = result.diffuse[k][lane] * sample.radiance[k][lane];
+      const float s = result.specular[k][lane] * sample.radiance[k][lane];
+      if (points == 1) {
+        diffuse[k][lane] = d, specular[k][lane] = s;
+      } else {
+        if (e == 0) diffuse[k][lane] = specular[k][lane] = 0.0f;
+        diffuse[k][lane] += weight[lane] * d;
+        specular[k][lane] += weight[lane] * s;
+      }
+    }
+  }
+}
+
 // One light's unshadowed contribution (sampled with u[lane]) for the active lanes of `lanes` (≤ kMaxLanes), into
 // `c` (inactive lanes hold zeros); `uniform` (optional) is the light's sample when it is the same from every
 // point (is_uniform).
@@ -139,28 +173,11 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
       sample.distance[lane] = on ? uniform->distance : 0.0f;
     }
   };
-  ReflectionLanesResult result;
   LightSampleLanes elsewhere;  // the light at a vertex or the centroid (gouraud, flat)
   for (int e = 0; e < ev.points; ++e) {
     LightSampleLanes& sample = mode == ShadingMode::phong ? c.at_hit : elsewhere;  // phong: at the hit itself
     sample_at(ev.position[e], sample);
-    for (int k = 0; k < 3; ++k) {
-      for (int lane = 0; lane < lanes; ++lane) ev.in[e].to_light[k][lane] = sample.to_light[k][lane];
-    }
-    reflect_light_lanes(lanes, normalization, ev.in[e], result);
-    for (int k = 0; k < 3; ++k) {
-      for (int lane = 0; lane < lanes; ++lane) {
-        const float diffuse = result.diffuse[k][lane] * sample.radiance[k][lane];
-        const float specular = result.specular[k][lane] * sample.radiance[k][lane];
-        if (ev.points == 1) {
-          c.diffuse[k][lane] = diffuse, c.specular[k][lane] = specular;
-        } else {  // blended as Color sums: 0, then += weight · term per vertex
-          if (e == 0) c.diffuse[k][lane] = c.specular[k][lane] = 0.0f;
-          c.diffuse[k][lane] += ev.weight[e][lane] * diffuse;
-          c.specular[k][lane] += ev.weight[e][lane] * specular;
-        }
-      }
-    }
+    light_point<lanes>(e, ev.points, normalization, sample, ev.weight[e], ev.in[e], c.diffuse, c.specular);
   }
   if (mode != ShadingMode::phong) {  // the light as seen from the hit itself
     Vec3 position[lanes];
@@ -217,6 +234,33 @@ void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams
   int32_t active[kMaxLanes] = {};
   for (int lane = 0; lane < lanes; ++lane) active[lane] = -1;
   illuminate_packet(active, sp, params, light, u, viewer, mode, c);
+}
+
+int evaluation_points(ShadingMode mode) { return mode == ShadingMode::gouraud ? 3 : 1; }
+
+void prepare_lanes(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params, const Viewer& viewer,
+                   ShadingMode mode, PreparedPoint* points) {
+  EvaluationLanes ev;
+  prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
+  for (int e = 0; e < ev.points; ++e) {
+    for (int c = 0; c < 3; ++c) {
+      std::copy(ev.in[e].normal[c], ev.in[e].normal[c] + kMaxLanes, points[e].normal[c]);
+      std::copy(ev.in[e].to_viewer[c], ev.in[e].to_viewer[c] + kMaxLanes, points[e].to_viewer[c]);
+    }
+    std::copy(ev.weight[e], ev.weight[e] + kMaxLanes, points[e].weight);
+  }
+}
+
+void illuminate_prepared(int points, const PreparedPoint* prepared, LobeNormalization normalization,
+                         const LightSampleLanes& sample, ReflectionLanes& in, ReflectionLanesResult& out) {
+  for (int e = 0; e < points; ++e) {
+    const PreparedPoint& point = prepared[e];
+    for (int c = 0; c < 3; ++c) {
+      std::copy(point.normal[c], point.normal[c] + kMaxLanes, in.normal[c]);
+      std::copy(point.to_viewer[c], point.to_viewer[c] + kMaxLanes, in.to_viewer[c]);
+    }
+    light_point<kMaxLanes>(e, points, normalization, sample, point.weight, in, out.diffuse, out.specular);
+  }
 }
 
 int shadow_ray_count(const Light& light) { return is_area_light(light) ? std::max(1, light.shadow_samples) : 1; }

@@ -396,14 +396,70 @@ struct SunCache {
   std::vector<Color> own_light_colour;
   size_t own_lights = 0;
   std::vector<uint8_t> own_enabled;  // a light switched off adds nothing to the colour, not even a zero
+  // Only for a hard sun's frames (the same direction from every point): per packet of kMaxLanes consecutive
+  // cached samples of a band (band b's packets from packet_begin[b], the last one of a band partly filled), its
+  // `points` evaluation points as the reflection model reads them (prepare_lanes), [packet · points + e].
+  std::vector<size_t> packet_begin;
+  int points = 1;
+  std::vector<PreparedPoint> prepared;
 };
 
 // Bytes the cache takes per pixel sample (an upper bound), without (map only) or with the shading constants
-// (and a group's visibility, a byte per frame).
-size_t cache_bytes_per_sample(bool shading, size_t own_lights) {
+// (and a group's visibility, a byte per frame), and under a hard sun its prepared points, `points` each.
+size_t cache_bytes_per_sample(bool shading, size_t own_lights, int points) {
   return sizeof(CachedSample) + (shading ? sizeof(SunCache::Constants) + sizeof(uint32_t) + sizeof(Vec3) + 1 +
-                                               own_lights * sizeof(Color) + kFrameGroup
+                                               own_lights * sizeof(Color) + kFrameGroup +
+                                               static_cast<size_t>(points) * sizeof(PreparedPoint) / kMaxLanes
                                          : 0);
+}
+
+// Cached sample c's record and reflection parameters into lane `lane` of `lanes` and `params`, as
+// illuminate_packet reads them. `hits` must hold surface records unless the mode is Phong.
+void set_cached_lane(const SunCache& cache, const PrimaryHits& hits, ShadingMode mode, SurfaceLanes& lanes,
+                     ReflectionParams* params, int lane, size_t c) {
+  const CachedSample& cs = cache.samples[c];
+  if (mode == ShadingMode::phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
+    for (int k = 0; k < 3; ++k) {
+      lanes.position[k][lane] = cache.position[c][k];
+      lanes.shading_normal[k][lane] = cs.start.facing_normal[k];
+      lanes.geometric_normal[k][lane] = cs.start.geometric_normal[k];
+    }
+  } else {
+    lanes.set(lane, hits.surfaces[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample]);
+  }
+  params[lane] = cache.constants[cache.constants_of[c]].params;
+}
+
+// The cached samples' prepared points for a hard sun (SunCache::prepared), from the cache and `hits` (which
+// must hold surface records unless the mode is Phong).
+void prepare_sun_lanes(const PrimaryHits& hits, ShadingMode mode, const Viewer& viewer, tbb::task_arena& arena,
+                       SunCache& cache) {
+  const size_t bands = cache.band_begin.size() - 1;
+  cache.points = evaluation_points(mode);
+  cache.packet_begin.assign(bands + 1, 0);
+  for (size_t b = 0; b < bands; ++b) {
+    cache.packet_begin[b + 1] =
+        cache.packet_begin[b] + (cache.band_begin[b + 1] - cache.band_begin[b] + kMaxLanes - 1) / kMaxLanes;
+  }
+  cache.prepared.resize(cache.packet_begin.back() * static_cast<size_t>(cache.points));
+  if (cache.constants.empty()) return;  // no samples
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), bands, [&](size_t b) {
+      SurfaceLanes lanes{};
+      ReflectionParams params[kMaxLanes];
+      std::fill(params, params + kMaxLanes, cache.constants[0].params);  // one normalisation in every lane
+      size_t p = cache.packet_begin[b];
+      for (size_t c0 = cache.band_begin[b]; c0 < cache.band_begin[b + 1]; c0 += kMaxLanes, ++p) {
+        const int n = static_cast<int>(std::min<size_t>(kMaxLanes, cache.band_begin[b + 1] - c0));
+        int32_t active[kMaxLanes] = {};
+        for (int lane = 0; lane < n; ++lane) {
+          active[lane] = -1;
+          set_cached_lane(cache, hits, mode, lanes, params, lane, c0 + static_cast<size_t>(lane));
+        }
+        prepare_lanes(active, lanes, params, viewer, mode, &cache.prepared[p * static_cast<size_t>(cache.points)]);
+      }
+    });
+  });
 }
 
 // The cached samples' shadow-ray starts, from the hits' surface records.
@@ -662,7 +718,6 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
   const int spp = hits.spp;
   const size_t own = cache.own_lights;
   const ShadingMode mode = render.shading.mode;
-  const bool phong = mode == ShadingMode::phong;
   const float pixel_weight = 1.0f / static_cast<float>(spp), ray_weight = 1.0f / static_cast<float>(rays);
   const bool has_ambient = film.aovs.has(Aov::ambient), has_diffuse = film.aovs.has(Aov::light_diffuse);
   const bool has_specular = film.aovs.has(Aov::light_specular), has_visibility = film.aovs.has(Aov::light_visibility);
@@ -718,60 +773,54 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     return c;
   };
 
-  // Cached sample c's record and reflection parameters into lane `lane` of `lanes` and `params`, as
-  // illuminate_packet reads them.
   const auto set_lane = [&](SurfaceLanes& lanes, ReflectionParams* params, int lane, size_t c) {
-    const CachedSample& cs = cache.samples[c];
-    if (phong) {  // the hit's position and shading normal: all illuminate() reads in this mode
-      for (int k = 0; k < 3; ++k) {
-        lanes.position[k][lane] = cache.position[c][k];
-        lanes.shading_normal[k][lane] = cs.start.facing_normal[k];
-        lanes.geometric_normal[k][lane] = cs.start.geometric_normal[k];
-      }
-    } else {
-      lanes.set(lane, hits.surfaces[static_cast<size_t>(cs.pixel) * spp + cs.sample]);
-    }
-    params[lane] = cache.constants[cache.constants_of[c]].params;
+    set_cached_lane(cache, hits, mode, lanes, params, lane, c);
   };
 
-  // A hard sun: one ray per sample, one direction. A band's cached samples in their order, kMaxLanes at a
-  // time, the sun's light evaluated lane-parallel where it arrives (illuminate_packet); then the pixels' sums
-  // in the same order.
+  // A hard sun: one ray per sample, one direction. A band's packets of cached samples (SunCache::prepared) lit
+  // lane-parallel where the sun arrives (illuminate_prepared); then the pixels' sums in the same order.
   if (!is_area_light(sun)) {
+    // The sun as every lane sees it, as shade_packet samples it (once, ignoring the point and u).
+    LightSampleLanes light{};
+    if (sun.enabled) {
+      int32_t all[kMaxLanes];
+      std::fill(all, all + kMaxLanes, -1);
+      const Vec3 origin[kMaxLanes] = {};
+      Vec2 u[kMaxLanes];
+      std::fill(u, u + kMaxLanes, Vec2(0.5f));
+      sample_light_lanes(sun, kMaxLanes, all, origin, u, light);
+    }
     const auto band_hard = [&](int band) {
       const size_t first = cache.band_begin[static_cast<size_t>(band)];
       const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
-      std::vector<Color> sun_diffuse(sun.enabled ? end - first : 0), sun_specular(sun_diffuse.size());
-      if (sun.enabled && !cache.constants.empty()) {
-        SurfaceLanes lanes{};
-        ReflectionParams params[kMaxLanes];
-        std::fill(params, params + kMaxLanes, cache.constants[0].params);  // one normalisation in every lane
-        const Vec2 u[kMaxLanes] = {};  // unread: the sun has no disc
-        LightContribution contribution[kMaxLanes];
-        for (size_t c0 = first; c0 < end; c0 += kMaxLanes) {
-          const int n = static_cast<int>(std::min<size_t>(kMaxLanes, end - c0));
-          int32_t active[kMaxLanes] = {};
-          bool any = false;
-          for (int lane = 0; lane < n; ++lane) {
-            const size_t c = c0 + static_cast<size_t>(lane);
-            if (!visible[c]) continue;
-            active[lane] = -1;
-            any = true;
-            set_lane(lanes, params, lane, c);
-          }
-          if (!any) continue;
-          illuminate_packet(active, lanes, params, sun, u, viewer, mode, contribution);
-          for (int lane = 0; lane < n; ++lane) {
-            if (!active[lane]) continue;
-            sun_diffuse[c0 + lane - first] = contribution[lane].diffuse;
-            sun_specular[c0 + lane - first] = contribution[lane].specular;
-          }
-        }
-      }
+      // The packet of the sample the sums are at, lit when a sample of it is first found sunlit: the sums go
+      // through the band's samples in order, so each packet is lit at most once.
+      // The lanes' material terms are set where a lane's entry changes (most lanes keep theirs).
+      ReflectionLanes in{};
+      uint32_t material_of[kMaxLanes];
+      std::fill(material_of, material_of + kMaxLanes, std::numeric_limits<uint32_t>::max());
+      ReflectionLanesResult out;
+      size_t lit_packet = std::numeric_limits<size_t>::max();
       const auto add_sun = [&](size_t c, Color& d, Color& sp, float& v, uint32_t& lit) {
         if (!visible[c]) return;
-        d += sun_diffuse[c - first];
-        sp += sun_specular[c - first];
+        const size_t packet = (c - first) / kMaxLanes;
+        if (packet != lit_packet) {
+          const size_t c0 = first + packet * kMaxLanes;
+          const int n = static_cast<int>(std::min<size_t>(kMaxLanes, end - c0));
+          for (int lane = 0; lane < n; ++lane) {
+            const uint32_t k = cache.constants_of[c0 + static_cast<size_t>(lane)];
+            if (k == material_of[lane]) continue;
+            material_of[lane] = k;
+            set_material_lane(in, lane, cache.constants[k].params);
+          }
+          const size_t p = cache.packet_begin[static_cast<size_t>(band)] + packet;
+          illuminate_prepared(cache.points, &cache.prepared[p * static_cast<size_t>(cache.points)],
+                              render.shading.normalization, light, in, out);
+          lit_packet = packet;
+        }
+        const size_t lane = (c - first) % kMaxLanes;
+        d += Color(out.diffuse[0][lane], out.diffuse[1][lane], out.diffuse[2][lane]);
+        sp += Color(out.specular[0][lane], out.specular[1][lane], out.specular[2][lane]);
         v += 1.0f;
         ++lit;
       };
@@ -959,11 +1008,13 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   const double cache_budget =
       0.25 * static_cast<double>(options.max_memory_bytes ? options.max_memory_bytes : default_memory_limit());
   const auto fits = [&](size_t bytes_per_sample) { return static_cast<double>(samples) * bytes_per_sample <= cache_budget; };
-  st.kept_surfaces = fits(sizeof(SurfacePoint) + cache_bytes_per_sample(false, 0));
+  st.kept_surfaces = fits(sizeof(SurfacePoint) + cache_bytes_per_sample(false, 0, 0));
+  const bool hard_sun = !is_area_light(study_sun_light(StudyFrame{}, options));  // every frame's sun alike
   // Frames with images re-shade the sun alone when the cache holds everything else; ambient occlusion and
   // occluder ids (closest-hit sun rays) are left to the full shading.
   st.sun_only_shading = sink && render.shading.ao_samples == 0 && !render.aovs.has(Aov::light_occluder) &&
-                        fits(sizeof(SurfacePoint) + cache_bytes_per_sample(true, scene.lights.size() - 1));
+                        fits(sizeof(SurfacePoint) + cache_bytes_per_sample(true, scene.lights.size() - 1,
+                                                                           hard_sun ? evaluation_points(render.shading.mode) : 0));
   const bool shade = static_cast<bool>(sink) || !st.kept_surfaces;
   st.shaded_frames = shade;
 
@@ -1069,7 +1120,8 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     if (st.sun_only_shading && k > 0) {
       // A hard sun's shadow rays of this frame and the next ones are traced together; a soft sun's are traced
       // as its frame is shaded (each ray's direction is its illuminate()'s, which a frame evaluates anyway).
-      const bool trace_ahead = !is_area_light(scene.lights[0]);
+      const bool trace_ahead = hard_sun;
+      if (trace_ahead && cache.packet_begin.empty()) prepare_sun_lanes(hits, render.shading.mode, viewer, arena, cache);
       if (trace_ahead && k >= visibility_end) {
         const size_t per_frame = std::max<size_t>(1, cache.samples.size());
         const int group = static_cast<int>(std::clamp<size_t>(kVisibilityBytes / per_frame, 1, kFrameGroup));

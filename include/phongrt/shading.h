@@ -62,6 +62,33 @@ void illuminate_packet(int lanes, const SurfaceLanes& sp, const ReflectionParams
 void illuminate_packet(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params,
                        const Light& light, const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c);
 
+/// illuminate_packet taken apart for lights that look the same from every point (a directional light without a
+/// disc), so that many of them (a sun study's time steps) light the same lanes without forming the lanes again:
+/// one evaluation point of kMaxLanes lanes, its normals, directions to the viewer and blend weights. The
+/// material terms, which many lanes share, are the caller's (set_material_lane).
+struct PreparedPoint {
+  float normal[3][kMaxLanes], to_viewer[3][kMaxLanes];
+  float weight[kMaxLanes];
+};
+
+/// Evaluation points per lane in `mode`: Gouraud's three vertices, else one.
+int evaluation_points(ShadingMode mode);
+
+/// The lanes' evaluation_points(mode) points into `points`, as illuminate_packet forms them for the lanes whose
+/// `active` is −1 (the others reflect nothing).
+void prepare_lanes(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params, const Viewer& viewer,
+                   ShadingMode mode, PreparedPoint* points);
+
+/// Lane `lane`'s material terms (kd, ks, shininess, lobe) in `in`, as illuminate_packet sets them from `params`.
+void set_material_lane(ReflectionLanes& in, int lane, const ReflectionParams& params);
+
+/// A light that looks the same from every point, seen as `sample` in every lane, at `points` prepared points
+/// (prepare_lanes) whose lanes' material terms are in `in` (set_material_lane; its other arrays are
+/// overwritten): per lane into `out` the diffuse and specular illuminate_packet gives, the same bits. All lanes
+/// share `normalization`.
+void illuminate_prepared(int points, const PreparedPoint* prepared, LobeNormalization normalization,
+                         const LightSampleLanes& sample, ReflectionLanes& in, ReflectionLanesResult& out);
+
 /// The shading normal the mode uses at the hit itself (face normal for flat shading).
 inline Vec3 mode_normal(const SurfacePoint& sp, ShadingMode mode) {
   return mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;
