@@ -1,6 +1,8 @@
 // film.cpp — AOV names and buffer allocation.
 #include "phongrt/film.h"
 
+#include "huge_pages.h"
+
 namespace phongrt {
 
 std::string_view aov_name(Aov aov) {
@@ -37,9 +39,9 @@ Film make_film(int width, int height, AovSet aovs, size_t light_count) {
   film.aovs = aovs;
   film.light_count = light_count;
   const size_t n = film.pixel_count();
-  film.beauty.assign(n, Vec4(0.0f));
+  assign_on_huge_pages(film.beauty, n, Vec4(0.0f));
   const auto alloc = [&](auto& buffer, Aov aov, auto value, size_t layers = 1) {
-    if (aovs.has(aov)) buffer.assign(n * layers, value);
+    if (aovs.has(aov)) assign_on_huge_pages(buffer, n * layers, value);
   };
   alloc(film.ambient, Aov::ambient, Color(0.0f));
   alloc(film.emission, Aov::emission, Color(0.0f));

@@ -4,12 +4,11 @@
 
 #include "phongrt/error.h"
 #include "phongrt/sampling.h"
+#include "huge_pages.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
-
-#include <sys/mman.h>
 
 #include <chrono>
 #include <algorithm>
@@ -77,20 +76,6 @@ Vec2 pixel_sample_offset(const RenderOptions& options, uint32_t x, uint32_t y, u
   const float r = sigma * std::sqrt(-2.0f * std::log(1.0f - u.x * tail));
   const float phi = 2.0f * kPi * u.y;
   return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
-}
-
-// Sizes a large buffer, asking the kernel for transparent huge pages before its first touch: in 4 KiB
-// pages, first-touch faults of the 80 MB of surface records of a 960×540 image cost 0.25 s on the shared VM
-// (measured; 0.04 s in 2 MiB pages), more than tracing the hits. A no-op where THP is off.
-template <typename T>
-void resize_on_huge_pages(std::vector<T>& v, size_t n) {
-  constexpr uintptr_t kHugePage = uintptr_t(2) << 20;
-  v.reserve(n);  // a block this large is fresh, untouched mmap memory
-  const uintptr_t start = reinterpret_cast<uintptr_t>(v.data());
-  const uintptr_t first = (start + kHugePage - 1) & ~(kHugePage - 1);
-  const uintptr_t last = (start + n * sizeof(T)) & ~(kHugePage - 1);
-  if (last > first + kHugePage) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-  v.resize(n);
 }
 
 template <typename T>

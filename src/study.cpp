@@ -8,6 +8,7 @@
 #include "phongrt/scene_load.h"
 #include "phongrt/shading.h"
 #include "phongrt/version.h"
+#include "huge_pages.h"
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -441,7 +442,7 @@ void prepare_sun_lanes(const PrimaryHits& hits, ShadingMode mode, const Viewer& 
     cache.packet_begin[b + 1] =
         cache.packet_begin[b] + (cache.band_begin[b + 1] - cache.band_begin[b] + kMaxLanes - 1) / kMaxLanes;
   }
-  cache.prepared.resize(cache.packet_begin.back() * static_cast<size_t>(cache.points));
+  resize_on_huge_pages(cache.prepared, cache.packet_begin.back() * static_cast<size_t>(cache.points));
   if (cache.constants.empty()) return;  // no samples
   arena.execute([&] {
     tbb::parallel_for(size_t(0), bands, [&](size_t b) {
@@ -474,7 +475,7 @@ void cache_samples(const PrimaryHits& hits, ShadingMode mode, tbb::task_arena& a
     for (size_t s = 0; s < spp; ++s) cache.band_begin[band + 1] += covered(pixel, s) ? 1 : 0;
   }
   for (size_t b = 0; b < static_cast<size_t>(bands); ++b) cache.band_begin[b + 1] += cache.band_begin[b];
-  cache.samples.resize(cache.band_begin.back());
+  resize_on_huge_pages(cache.samples, cache.band_begin.back());
   arena.execute([&] {
     tbb::parallel_for(0, bands, [&](int band) {
       size_t next = cache.band_begin[static_cast<size_t>(band)];
@@ -534,9 +535,9 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
     textured_begin[b + 1] = textured_begin[b] + textured;
   }
   const size_t first_textured = cache.constants.size();
-  cache.constants.resize(first_textured + textured_begin.back());
-  cache.constants_of.resize(n);
-  cache.position.resize(n);
+  resize_on_huge_pages(cache.constants, first_textured + textured_begin.back());
+  resize_on_huge_pages(cache.constants_of, n);
+  resize_on_huge_pages(cache.position, n);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), bands, [&](size_t b) {
       size_t next = first_textured + textured_begin[b];
@@ -556,7 +557,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
 
   // The scene's own lights, as the render shades them.
   cache.own_lights = lights - 1;
-  cache.own_light_colour.assign(n * cache.own_lights, Color(0.0f));
+  assign_on_huge_pages(cache.own_light_colour, n * cache.own_lights, Color(0.0f));
   cache.own_enabled.resize(cache.own_lights);
   for (size_t l = 1; l < lights; ++l) cache.own_enabled[l - 1] = scene.lights[l].enabled ? 1 : 0;
   if (!cache.own_lights) return;
@@ -731,13 +732,19 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
   // sample c on: the colour as shade_packet forms it (ambient + emission, then each light in turn; the samples
   // in order, × 1/spp). add_sun(c, diffuse, specular, visibility, lit) adds cached sample c's sun: the light
   // and visibility summed over its rays (then × 1/rays here) and its sunlit rays.
-  const auto sum_pixel = [&](size_t pixel, size_t c, const auto& add_sun) {
+  // `samples` is spp, a compile-time 1 where it can be (the hard sun's sums at one sample per pixel).
+  Vec4* const beauty_layer = film.beauty.data();
+  Color* const ambient_layer = has_ambient ? film.ambient.data() : nullptr;
+  Color* const diffuse_layer = has_diffuse ? film.light_diffuse.data() : nullptr;  // light 0: the sun
+  Color* const specular_layer = has_specular ? film.light_specular.data() : nullptr;
+  float* const visibility_layer = has_visibility ? film.light_visibility.data() : nullptr;
+  const auto sum_pixel = [&](size_t pixel, size_t c, const auto& add_sun, auto samples) {
     Vec4 beauty(0.0f);
     Color ambient(0.0f), diffuse(0.0f), specular(0.0f);
     float visibility = 0.0f;
     uint32_t lit = 0;
-    for (int s = 0; s < spp; ++s) {
-      if (!cache.covered[pixel * spp + s]) {
+    for (int s = 0; s < samples; ++s) {
+      if (!cache.covered[pixel * samples + s]) {
         beauty += Vec4(background, 0.0f);
         continue;
       }
@@ -764,11 +771,11 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
       visibility += sun_visibility;
       ++c;
     }
-    film.beauty[pixel] = beauty * pixel_weight;
-    if (has_ambient) film.ambient[pixel] = ambient * pixel_weight;
-    if (has_diffuse) film.light_diffuse[pixel] = diffuse * pixel_weight;  // light 0: the sun
-    if (has_specular) film.light_specular[pixel] = specular * pixel_weight;
-    if (has_visibility) film.light_visibility[pixel] = visibility * pixel_weight;
+    beauty_layer[pixel] = beauty * pixel_weight;
+    if (ambient_layer) ambient_layer[pixel] = ambient * pixel_weight;
+    if (diffuse_layer) diffuse_layer[pixel] = diffuse * pixel_weight;
+    if (specular_layer) specular_layer[pixel] = specular * pixel_weight;
+    if (visibility_layer) visibility_layer[pixel] = visibility * pixel_weight;
     sunlit[pixel] += lit;
     return c;
   };
@@ -824,12 +831,19 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
         v += 1.0f;
         ++lit;
       };
-      size_t c = first;
-      for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
-        for (int y = y0; y < y1; ++y) {
-          for (int x = x0; x < x1; ++x) c = sum_pixel(film.index(x, y), c, add_sun);
-        }
-      });
+      const auto sum_band = [&](auto samples) {
+        size_t c = first;
+        for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
+          for (int y = y0; y < y1; ++y) {
+            for (int x = x0; x < x1; ++x) c = sum_pixel(film.index(x, y), c, add_sun, samples);
+          }
+        });
+      };
+      if (spp == 1) {
+        sum_band(std::integral_constant<int, 1>{});
+      } else {
+        sum_band(spp);
+      }
     };
     arena.execute([&] { tbb::parallel_for(0, bands, band_hard); });
     return;
@@ -930,7 +944,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               v += 1.0f;
               ++lit;
             }
-          });
+          }, spp);
         }
       }
     }
@@ -1136,7 +1150,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
           suns.push_back(sun);
         }
         visibility_stride = per_frame;
-        visibility.assign(suns.size() * per_frame, 0);
+        assign_on_huge_pages(visibility, suns.size() * per_frame, 0);
         const auto seen = [&](size_t f, uint32_t, size_t shadow, bool visible) {
           visibility[f * per_frame + shadow] = visible ? 1 : 0;
         };

@@ -1,0 +1,43 @@
+// huge_pages.h — large buffers on transparent huge pages (internal to the library). A frame's film, hit records
+// and a study's caches are tens of MB touched once, right after they are sized: in 4 KiB pages the first-touch
+// faults cost more than filling them (the 80 MB of surface records of a 960×540 image took 0.25 s on the shared
+// VM, 0.04 s in 2 MiB pages). Linux's default THP mode gives huge pages only where asked with madvise.
+#pragma once
+
+#include <sys/mman.h>
+
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+namespace phongrt {
+
+// Reserves v's storage for n elements and asks for huge pages for the whole 2 MiB pages inside it: on fresh
+// memory (a block this large is its own mmap), before the first touch, those faults then come in 2 MiB pages
+// (the block's unaligned head and tail stay in 4 KiB pages). A no-op where THP is off, and harmless on memory
+// already touched.
+template <typename T>
+void reserve_on_huge_pages(std::vector<T>& v, size_t n) {
+  constexpr uintptr_t kHugePage = uintptr_t(2) << 20;
+  v.reserve(n);
+  const uintptr_t start = reinterpret_cast<uintptr_t>(v.data());
+  const uintptr_t first = (start + kHugePage - 1) & ~(kHugePage - 1);
+  const uintptr_t last = (start + n * sizeof(T)) & ~(kHugePage - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+// v.resize(n), the new storage on huge pages.
+template <typename T>
+void resize_on_huge_pages(std::vector<T>& v, size_t n) {
+  reserve_on_huge_pages(v, n);
+  v.resize(n);
+}
+
+// v.assign(n, value), the new storage on huge pages.
+template <typename T>
+void assign_on_huge_pages(std::vector<T>& v, size_t n, const std::type_identity_t<T>& value) {
+  reserve_on_huge_pages(v, n);
+  v.assign(n, value);
+}
+
+}  // namespace phongrt
