@@ -69,9 +69,10 @@ target_include_directories(phongrt_lib PUBLIC include)
 target_compile_definitions(phongrt_lib PRIVATE PHONGRT_VERSION="${PROJECT_VERSION}")
 # The shading lane loops (reflect_light_lanes) vectorise: the library never reads errno nor traps on float
 # exceptions, so sqrt needs no errno path and selects may compute both arms; `omp simd` marks the loops
-# (no OpenMP runtime). None of these changes a result.
+# (no OpenMP runtime). None of these changes a result. No FMA contraction: the reflection model is also
+# compiled for AVX2 and AVX-512 (reflection.cpp), and every clone and lane count must give the same bits.
 # (clang with sanitizers cannot vectorise them and would warn that the hint failed.)
-target_compile_options(phongrt_lib PRIVATE -fno-math-errno -fno-trapping-math -fopenmp-simd
+target_compile_options(phongrt_lib PRIVATE -fno-math-errno -fno-trapping-math -ffp-contract=off -fopenmp-simd
                                            $<$<CXX_COMPILER_ID:Clang>:-Wno-pass-failed>)
 target_link_libraries(phongrt_lib
   PUBLIC glm::glm

@@ -57,7 +57,7 @@ inline float power_poly(float x, float n) {
 // (geometry, power, colours) that vectorise: in one loop, the compiler would move the power under the
 // N·L > 0 test and leave branches.
 template <LobeNormalization kNormalization>
-void reflect_lanes(int lanes, const ReflectionLanes& in, ReflectionLanesResult& out) {
+[[gnu::always_inline]] inline void reflect_lanes(int lanes, const ReflectionLanes& in, ReflectionLanesResult& out) {
   float n_dot_l[kMaxLanes], cos_lobe[kMaxLanes], v_dot_h[kMaxLanes], lobe[kMaxLanes], fresnel[kMaxLanes];
 #pragma omp simd
   for (int i = 0; i < lanes; ++i) {
@@ -128,6 +128,9 @@ Color schlick_fresnel(Color f0, float v_dot_h) {
   return f0 + (Color(1.0f) - f0) * fresnel;
 }
 
+// Compiled for AVX-512 and AVX2 as well, chosen at load time from what the CPU has: the loops are the same
+// IEEE operations in wider registers (no FMA contraction in ISO C++ mode), so every clone gives the same bits.
+[[gnu::target_clones("avx512f", "avx2", "default")]]
 void reflect_light_lanes(int lanes, LobeNormalization normalization, const ReflectionLanes& in,
                          ReflectionLanesResult& out) {
   lanes = std::clamp(lanes, 0, kMaxLanes);
