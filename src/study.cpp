@@ -713,8 +713,8 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
 template <int W>
 void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const uint8_t* visible,
                      const Accel& accel, const RenderOptions& render, const Viewer& viewer, Color background,
-                     Color ambient_light, int bands, tbb::task_arena& arena, Film& film, std::vector<uint32_t>& sunlit,
-                     uint64_t& shadow_rays) {
+                     Color ambient_light, bool same_ambient, int bands, tbb::task_arena& arena, Film& film,
+                     std::vector<uint8_t>& dark, std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
   const int rays = shadow_ray_count(sun);
   const int spp = hits.spp;
   const size_t own = cache.own_lights;
@@ -777,6 +777,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     if (specular_layer) specular_layer[pixel] = specular * pixel_weight;
     if (visibility_layer) visibility_layer[pixel] = visibility * pixel_weight;
     sunlit[pixel] += lit;
+    dark[pixel] = lit == 0 ? 1 : 0;
     return c;
   };
 
@@ -831,11 +832,28 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
         v += 1.0f;
         ++lit;
       };
+      // A pixel the sun reaches in none of its samples, now and in the film's frame, under the same ambient
+      // light, keeps the film's values: the same sums of the same terms, and no sun.
+      const bool keep_dark = sun.enabled && same_ambient;
       const auto sum_band = [&](auto samples) {
         size_t c = first;
         for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
           for (int y = y0; y < y1; ++y) {
-            for (int x = x0; x < x1; ++x) c = sum_pixel(film.index(x, y), c, add_sun, samples);
+            for (int x = x0; x < x1; ++x) {
+              const size_t pixel = film.index(x, y);
+              if (keep_dark && dark[pixel]) {
+                size_t next = c;
+                bool lit = false;
+                for (int s = 0; s < samples; ++s) {
+                  if (cache.covered[pixel * samples + s]) lit = lit || visible[next++] != 0;
+                }
+                if (!lit) {
+                  c = next;
+                  continue;
+                }
+              }
+              c = sum_pixel(pixel, c, add_sun, samples);
+            }
           }
         });
       };
@@ -1081,6 +1099,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   int visibility_first = 0, visibility_end = 0;
   size_t visibility_stride = 0;
   std::vector<uint32_t> group_sunlit;  // a map-only group's tallies, until the group is done
+  std::vector<uint8_t> dark;           // sun-only frames: per pixel, no sun ray reaches it in the film's frame
   // trace_sun_rays at the machine's packet width; false when cancelled. No suns: nothing to trace.
   const auto trace_suns = [&](const std::vector<Light>& suns, const auto& seen, const auto& band_done) {
     if (suns.empty()) return true;
@@ -1166,12 +1185,15 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       const int slot = trace_ahead ? visibility_slot[static_cast<size_t>(k - visibility_first)] : -1;
       const uint8_t* visible = slot < 0 ? nullptr : visibility.data() + static_cast<size_t>(slot) * visibility_stride;
       if (frame.sun_up || frames[mine[k - 1]].sun_up) {
+        const bool same_ambient = frame.sun_up == frames[mine[k - 1]].sun_up;  // the sky's ambient is on by day
         if (wide) {
           shade_sun_frame<16>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
-                              *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+                              *render.shading.ambient_light, same_ambient, bands, arena, film, dark, counts.sunlit,
+                              st.shadow_rays);
         } else {
           shade_sun_frame<8>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
-                             *render.shading.ambient_light, bands, arena, film, counts.sunlit, st.shadow_rays);
+                             *render.shading.ambient_light, same_ambient, bands, arena, film, dark, counts.sunlit,
+                             st.shadow_rays);
         }
       }
       ++counts.frames;
@@ -1191,6 +1213,11 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
         for (size_t p = 0; p < counts.pixel_count(); ++p) {
           counts.sunlit[p] += visible_sample_count(visibility[p], samples_per_pixel);
         }
+      }
+      if (st.sun_only_shading) {  // the pixels no sun ray reaches in this film (all of them at night)
+        dark.resize(counts.pixel_count());
+        const float* visibility = film.light_visibility.data();
+        for (size_t p = 0; p < counts.pixel_count(); ++p) dark[p] = frame.sun_up && visibility[p] > 0.0f ? 0 : 1;
       }
       // Phong re-shading reads the cache alone: the surface records are no longer needed.
       if (st.sun_only_shading && render.shading.mode == ShadingMode::phong) hits.surfaces = {};
