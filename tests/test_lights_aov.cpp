@@ -387,5 +387,73 @@ TEST(LightsAov, IlluminatePacketGivesEachLanesIlluminate) {
   EXPECT_GT(lit, 10);  // the lanes are not all dark
 }
 
+TEST(LightsAov, PreparedLanesGiveEachLanesIlluminateUnderEverySun) {
+  // The same 13 hits, prepared once, then lit by several suns (directional lights without a disc) in turn, as a
+  // sun study's steps do: every lane must get its own illuminate()'s diffuse and specular bit for bit, in each
+  // shading mode and normalisation, with the material terms set once and the rest of `in` reused.
+  Scene scene;
+  scene.materials.push_back(test::plain_material(Color(0.5f), Color(0.3f)));
+  add_mesh_object(scene, make_icosphere(2, 1.0f), Mat4(1.0f), "ball");
+  Viewer viewer;
+  viewer.eye = Vec3(0.0f, 0.5f, 4.0f);
+  constexpr int kLanes = 13;
+  SurfacePoint sp[kLanes];
+  const uint32_t triangles = scene.meshes[0].triangle_count();
+  for (int i = 0; i < kLanes; ++i) {
+    const uint32_t primitive = (37u * static_cast<uint32_t>(i) + 5u) % triangles;
+    make_surface_point(scene, 0, primitive, Vec2(0.2f + 0.05f * static_cast<float>(i % 4), 0.3f), Vec3(0, 0, -1), sp[i]);
+  }
+  std::vector<Light> suns;
+  for (const Vec3 direction : {Vec3(-0.3f, -1.0f, -0.4f), Vec3(0.8f, -0.5f, 0.1f), Vec3(0.0f, 0.2f, 1.0f)}) {
+    Light sun;
+    sun.shape = DirectionalLight{glm::normalize(direction), 0.0f};
+    sun.color = Color(1.0f, 0.9f, 0.8f);
+    sun.intensity = 2.5f;
+    suns.push_back(sun);
+  }
+  int32_t active[kMaxLanes] = {};
+  for (int i = 0; i < kLanes; ++i) active[i] = -1;
+  int lit = 0;
+  for (const LobeNormalization normalization :
+       {LobeNormalization::classic, LobeNormalization::normalized, LobeNormalization::three}) {
+    ReflectionParams params[kMaxLanes];
+    for (int i = 0; i < kMaxLanes; ++i) {
+      params[i].kd = Color(0.1f + 0.05f * static_cast<float>(i), 0.4f, 0.7f);
+      params[i].ks = Color(0.5f, 0.2f, 0.9f);
+      params[i].shininess = 4.0f + 9.0f * static_cast<float>(i);
+      params[i].model = i % 3 ? ReflectionModel::blinn_phong : ReflectionModel::phong;
+      params[i].normalization = normalization;
+    }
+    for (const ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
+      SurfaceLanes lanes{};
+      for (int i = 0; i < kLanes; ++i) lanes.set(i, sp[i]);
+      PreparedPoint prepared[3];
+      ASSERT_LE(evaluation_points(mode), 3);
+      prepare_lanes(active, lanes, params, viewer, mode, prepared);
+      ReflectionLanes in{};
+      for (int i = 0; i < kLanes; ++i) set_material_lane(in, i, params[i]);
+      for (const Light& sun : suns) {
+        int32_t all[kMaxLanes];
+        std::fill(all, all + kMaxLanes, -1);
+        const Vec3 origin[kMaxLanes] = {};
+        Vec2 u[kMaxLanes];
+        std::fill(u, u + kMaxLanes, Vec2(0.5f));
+        LightSampleLanes sample;
+        sample_light_lanes(sun, kMaxLanes, all, origin, u, sample);
+        ReflectionLanesResult out;
+        illuminate_prepared(evaluation_points(mode), prepared, normalization, sample, in, out);
+        for (int i = 0; i < kLanes; ++i) {
+          LightContribution alone;
+          illuminate(sp[i], params[i], sun, Vec2(0.5f), viewer, mode, alone);
+          EXPECT_EQ(Color(out.diffuse[0][i], out.diffuse[1][i], out.diffuse[2][i]), alone.diffuse) << "lane " << i;
+          EXPECT_EQ(Color(out.specular[0][i], out.specular[1][i], out.specular[2][i]), alone.specular) << "lane " << i;
+          lit += alone.specular.b > 0.0f ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_GT(lit, 30);  // highlights in many lanes, not only dark ones
+}
+
 }  // namespace
 }  // namespace phongrt
