@@ -708,7 +708,10 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
 // the pixel's samples in order, times 1/spp), from the sun's illuminate(), the cache, and for a hard sun
 // `visible`: per cached sample, whether the sun's ray reaches it (trace_sun_rays; 0 where it was not traced),
 // unread when the sun is off. A soft sun's shadow rays are traced here, each in the direction its illuminate()
-// gives (sampling the disc once). The sun's sunlit samples are added to `sunlit` as they are counted. `hits`
+// gives (sampling the disc once). The sun's sunlit samples are added to `sunlit` as they are counted. `dark`
+// says per pixel that no sun ray reached it in the frame `film` holds, and is updated to this frame; with
+// `same_ambient` (this frame's ambient light is the film's frame's) a hard sun leaves such a pixel as it is when
+// no ray reaches it now either. A hard sun's frames need the cache's prepared lanes (prepare_sun_lanes). `hits`
 // must hold surface records unless the mode is Phong.
 template <int W>
 void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const uint8_t* visible,
