@@ -784,10 +784,6 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     return c;
   };
 
-  const auto set_lane = [&](SurfaceLanes& lanes, ReflectionParams* params, int lane, size_t c) {
-    set_cached_lane(cache, hits, mode, lanes, params, lane, c);
-  };
-
   // A hard sun: one ray per sample, one direction. A band's packets of cached samples (SunCache::prepared) lit
   // lane-parallel where the sun arrives (illuminate_prepared); then the pixels' sums in the same order.
   if (!is_area_light(sun)) {
@@ -925,7 +921,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               if (!sun.enabled) continue;
               // Each ray has its own direction in the sun's disc: the sun's light now, as shade_packet has it
               // (rather than sample the disc twice), kMaxLanes rays at a time lane-parallel (illuminate_packet).
-              for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) set_lane(ray_surface, ray_params, lane, c);
+              for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) set_cached_lane(cache, hits, mode, ray_surface, ray_params, lane, c);
               for (int j0 = 0; j0 < rays; j0 += kMaxLanes) {
                 const int n = std::min(kMaxLanes, rays - j0);
                 for (int k = 0; k < n; ++k) {
