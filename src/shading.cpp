@@ -4,6 +4,7 @@
 #include "phongrt/sampling.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace phongrt {
 namespace {
@@ -255,9 +256,10 @@ void illuminate_prepared(int points, const PreparedPoint* prepared, LobeNormaliz
                          const LightSampleLanes& sample, ReflectionLanes& in, ReflectionLanesResult& out) {
   for (int e = 0; e < points; ++e) {
     const PreparedPoint& point = prepared[e];
+    // Rows of a fixed size, which the compiler copies inline (a copy of the whole arrays became memmove calls).
     for (int c = 0; c < 3; ++c) {
-      std::copy(point.normal[c], point.normal[c] + kMaxLanes, in.normal[c]);
-      std::copy(point.to_viewer[c], point.to_viewer[c] + kMaxLanes, in.to_viewer[c]);
+      std::memcpy(in.normal[c], point.normal[c], sizeof in.normal[c]);
+      std::memcpy(in.to_viewer[c], point.to_viewer[c], sizeof in.to_viewer[c]);
     }
     light_point<kMaxLanes>(e, points, normalization, sample, point.weight, in, out.diffuse, out.specular);
   }

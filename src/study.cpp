@@ -35,6 +35,7 @@
 #include <thread>
 #include <set>
 #include <span>
+#include <type_traits>
 
 namespace phongrt {
 namespace {
@@ -362,6 +363,19 @@ constexpr size_t kVisibilityBytes = size_t(64) << 20;
 
 int band_count(int height) { return (height + kBlock - 1) / kBlock; }
 
+// A pixel's samples: one, known to be covered (a cached sample's pixel), as a compile-time count.
+using CoveredSample = std::integral_constant<int, 1>;
+template <typename Samples>
+constexpr bool kCoveredSample = std::is_same_v<Samples, CoveredSample>;
+
+// The size of the next group of `remaining` frames, groups of at most `most` frames: as many groups as that takes,
+// of sizes that differ by one at most (49 frames in groups of 16: 13, 12, 12, 12, not 16, 16, 16, 1: a frame
+// alone shares no BVH nodes with others).
+int next_group_size(int remaining, int most) {
+  const int groups = (remaining + most - 1) / most;
+  return (remaining + groups - 1) / groups;
+}
+
 // Calls block(x0, y0, x1, y1) for the blocks of band `band`, left to right.
 template <typename F>
 void for_each_block(int band, int width, int height, F&& block) {
@@ -399,18 +413,22 @@ struct SunCache {
   std::vector<uint8_t> own_enabled;  // a light switched off adds nothing to the colour, not even a zero
   // Only for a hard sun's frames (the same direction from every point): per packet of kMaxLanes consecutive
   // cached samples of a band (band b's packets from packet_begin[b], the last one of a band partly filled), its
-  // `points` evaluation points as the reflection model reads them (prepare_lanes), [packet · points + e].
+  // `points` evaluation points as the reflection model reads them (prepare_lanes), [packet · points + e]; and
+  // per cached sample its pixel (samples[c].pixel, without the rest of the record).
   std::vector<size_t> packet_begin;
   int points = 1;
   std::vector<PreparedPoint> prepared;
+  std::vector<uint32_t> pixel_of;
 };
 
 // Bytes the cache takes per pixel sample (an upper bound), without (map only) or with the shading constants
-// (and a group's visibility, a byte per frame), and under a hard sun its prepared points, `points` each.
+// (and a group's visibility, a byte per frame), and under a hard sun (`points` > 0) its prepared points, `points`
+// each, its pixel and whether the film's frame's sun reached it (a byte).
 size_t cache_bytes_per_sample(bool shading, size_t own_lights, int points) {
+  const size_t hard =
+      points > 0 ? static_cast<size_t>(points) * sizeof(PreparedPoint) / kMaxLanes + sizeof(uint32_t) + 1 : 0;
   return sizeof(CachedSample) + (shading ? sizeof(SunCache::Constants) + sizeof(uint32_t) + sizeof(Vec3) + 1 +
-                                               own_lights * sizeof(Color) + kFrameGroup +
-                                               static_cast<size_t>(points) * sizeof(PreparedPoint) / kMaxLanes
+                                               own_lights * sizeof(Color) + kFrameGroup + hard
                                          : 0);
 }
 
@@ -443,6 +461,8 @@ void prepare_sun_lanes(const PrimaryHits& hits, ShadingMode mode, const Viewer& 
         cache.packet_begin[b] + (cache.band_begin[b + 1] - cache.band_begin[b] + kMaxLanes - 1) / kMaxLanes;
   }
   resize_on_huge_pages(cache.prepared, cache.packet_begin.back() * static_cast<size_t>(cache.points));
+  resize_on_huge_pages(cache.pixel_of, cache.samples.size());
+  for (size_t c = 0; c < cache.samples.size(); ++c) cache.pixel_of[c] = cache.samples[c].pixel;
   if (cache.constants.empty()) return;  // no samples
   arena.execute([&] {
     tbb::parallel_for(size_t(0), bands, [&](size_t b) {
@@ -648,6 +668,12 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
       fr.soft = is_area_light(suns[f]);
       // A distant light's sample does not depend on the point; without a disc, not on the sample point either.
       fr.hard_to_light = sample_light(suns[f], Vec3(0.0f), Vec2(0.5f)).to_light;
+      // Then its rays differ in their origins alone: each lane's other fields are set here, once, and after each
+      // query only tfar (which Embree sets to −∞ where the ray is blocked) again.
+      if (!fr.soft) {
+        const Ray ray = sun_shadow_ray(SunShadowStart{}, fr.hard_to_light);
+        for (int lane = 0; lane < W; ++lane) fr.packet.set_ray(lane, ray);
+      }
     }
     uint64_t traced = 0;
     const auto flush = [&](size_t f) {
@@ -667,6 +693,20 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
       const CachedSample& cs = cache.samples[c];
       for (size_t f = 0; f < frames.size(); ++f) {
         FrameRays& fr = frames[f];
+        if (!fr.soft) {
+          if (!(glm::dot(cs.start.facing_normal, fr.hard_to_light) > 0.0f)) continue;  // as below
+          const Ray ray = sun_shadow_ray(cs.start, fr.hard_to_light);
+          const int lane = fr.lanes;
+          fr.packet.org_x[lane] = ray.origin.x;
+          fr.packet.org_y[lane] = ray.origin.y;
+          fr.packet.org_z[lane] = ray.origin.z;
+          fr.packet.tfar[lane] = ray.tfar;
+          fr.active.lanes[lane] = -1;
+          fr.pixel_of[lane] = cs.pixel;
+          fr.shadow_of[lane] = c;
+          if (++fr.lanes == W) flush(f);
+          continue;
+        }
         for (int j = 0; j < fr.rays; ++j) {
           Vec3 to_light = fr.hard_to_light;
           if (fr.soft) {
@@ -708,16 +748,17 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
 // the pixel's samples in order, times 1/spp), from the sun's illuminate(), the cache, and for a hard sun
 // `visible`: per cached sample, whether the sun's ray reaches it (trace_sun_rays; 0 where it was not traced),
 // unread when the sun is off. A soft sun's shadow rays are traced here, each in the direction its illuminate()
-// gives (sampling the disc once). The sun's sunlit samples are added to `sunlit` as they are counted. `dark`
-// says per pixel that no sun ray reached it in the frame `film` holds, and is updated to this frame; with
-// `same_ambient` (this frame's ambient light is the film's frame's) a hard sun leaves such a pixel as it is when
-// no ray reaches it now either. A hard sun's frames need the cache's prepared lanes (prepare_sun_lanes). `hits`
-// must hold surface records unless the mode is Phong.
+// gives (sampling the disc once). A soft sun's sunlit samples are added to `sunlit` as they are counted; a hard
+// sun's are its `visible` bytes (run_study tallies them). A hard sun's `film_lit` says per cached sample that the
+// sun reached it in the frame `film` holds (or may have), and is updated to this frame; with `same_ambient` (this
+// frame's ambient light is the film's frame's) a hard sun leaves a pixel as it is when no sun ray reaches it now
+// or then. A hard sun's frames need the cache's prepared lanes (prepare_sun_lanes). `hits` must hold surface
+// records unless the mode is Phong.
 template <int W>
 void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light& sun, const uint8_t* visible,
                      const Accel& accel, const RenderOptions& render, const Viewer& viewer, Color background,
                      Color ambient_light, bool same_ambient, int bands, tbb::task_arena& arena, Film& film,
-                     std::vector<uint8_t>& dark, std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
+                     std::vector<uint8_t>& film_lit, std::vector<uint32_t>& sunlit, uint64_t& shadow_rays) {
   const int rays = shadow_ray_count(sun);
   const int spp = hits.spp;
   const size_t own = cache.own_lights;
@@ -731,23 +772,24 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     ambient_of[k] = ambient_reflection(cache.constants[k].ka, ambient_light, render.shading.normalization);
     unlit_of[k] = ambient_of[k] + cache.constants[k].emission;
   }
-  // A pixel's sums into the film and its sunlit samples into `sunlit`, its covered samples' records from cached
-  // sample c on: the colour as shade_packet forms it (ambient + emission, then each light in turn; the samples
-  // in order, × 1/spp). add_sun(c, diffuse, specular, visibility, lit) adds cached sample c's sun: the light
-  // and visibility summed over its rays (then × 1/rays here) and its sunlit rays.
-  // `samples` is spp, a compile-time 1 where it can be (the hard sun's sums at one sample per pixel).
+  // A pixel's sums into the film, its covered samples' records from cached sample c on (returns the next), and its
+  // sunlit rays into `lit`: the colour as shade_packet forms it (ambient + emission, then each light in turn; the
+  // samples in order, × 1/spp). add_sun(c, diffuse, specular, visibility, lit) adds cached sample c's sun: the
+  // light and visibility summed over its rays (then × 1/rays here) and its sunlit rays.
+  // `samples` is spp, or CoveredSample: one sample, a cached one (the hard sun's sums at one sample per pixel).
   Vec4* const beauty_layer = film.beauty.data();
-  Color* const ambient_layer = has_ambient ? film.ambient.data() : nullptr;
+  // Under the film's frame's ambient light the ambient layer is the film's already: the same sums of the same terms.
+  Color* const ambient_layer = has_ambient && !same_ambient ? film.ambient.data() : nullptr;
   Color* const diffuse_layer = has_diffuse ? film.light_diffuse.data() : nullptr;  // light 0: the sun
   Color* const specular_layer = has_specular ? film.light_specular.data() : nullptr;
   float* const visibility_layer = has_visibility ? film.light_visibility.data() : nullptr;
-  const auto sum_pixel = [&](size_t pixel, size_t c, const auto& add_sun, auto samples) {
+  const auto sum_pixel = [&](size_t pixel, size_t c, const auto& add_sun, auto samples, uint32_t& lit) {
     Vec4 beauty(0.0f);
     Color ambient(0.0f), diffuse(0.0f), specular(0.0f);
     float visibility = 0.0f;
-    uint32_t lit = 0;
+    lit = 0;
     for (int s = 0; s < samples; ++s) {
-      if (!cache.covered[pixel * samples + s]) {
+      if (!kCoveredSample<decltype(samples)> && !cache.covered[pixel * samples + s]) {
         beauty += Vec4(background, 0.0f);
         continue;
       }
@@ -768,7 +810,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
         if (cache.own_enabled[l]) colour += cache.own_light_colour[c * own + l];
       }
       beauty += Vec4(colour, 1.0f);
-      ambient += ambient_of[k];
+      if (ambient_layer) ambient += ambient_of[k];
       diffuse += sun_diffuse;
       specular += sun_specular;
       visibility += sun_visibility;
@@ -779,8 +821,6 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     if (diffuse_layer) diffuse_layer[pixel] = diffuse * pixel_weight;
     if (specular_layer) specular_layer[pixel] = specular * pixel_weight;
     if (visibility_layer) visibility_layer[pixel] = visibility * pixel_weight;
-    sunlit[pixel] += lit;
-    dark[pixel] = lit == 0 ? 1 : 0;
     return c;
   };
 
@@ -832,35 +872,50 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
         ++lit;
       };
       // A pixel the sun reaches in none of its samples, now and in the film's frame, under the same ambient
-      // light, keeps the film's values: the same sums of the same terms, and no sun.
+      // light, keeps the film's values: the same sums of the same terms, and no sun. (A cached sample's pixel is
+      // covered, and an uncovered one's values do not depend on the sun or the ambient light: it keeps them too.)
       const bool keep_dark = sun.enabled && same_ambient;
-      const auto sum_band = [&](auto samples) {
+      uint32_t lit = 0;  // (a hard sun's sunlit samples are its visible bytes)
+      if (spp == 1) {
+        // A sample a pixel: packets of samples none of which the sun reaches, now or then, are passed over whole.
+        for (size_t c0 = first; c0 < end; c0 += kMaxLanes) {
+          const size_t c1 = std::min(end, c0 + kMaxLanes);
+          if (keep_dark) {
+            uint8_t reached = 0;
+            for (size_t c = c0; c < c1; ++c) reached |= visible[c] | film_lit[c];
+            if (!reached) continue;
+          }
+          for (size_t c = c0; c < c1; ++c) {
+            sum_pixel(cache.pixel_of[c], c, add_sun, CoveredSample{}, lit);
+          }
+        }
+      } else {
         size_t c = first;
         for_each_block(band, film.width, film.height, [&](int x0, int y0, int x1, int y1) {
           for (int y = y0; y < y1; ++y) {
             for (int x = x0; x < x1; ++x) {
               const size_t pixel = film.index(x, y);
-              if (keep_dark && dark[pixel]) {
+              if (keep_dark) {
                 size_t next = c;
-                bool lit = false;
-                for (int s = 0; s < samples; ++s) {
-                  if (cache.covered[pixel * samples + s]) lit = lit || visible[next++] != 0;
+                uint8_t reached = 0;
+                for (int s = 0; s < spp; ++s) {
+                  if (cache.covered[pixel * static_cast<size_t>(spp) + static_cast<size_t>(s)]) {
+                    reached |= visible[next] | film_lit[next];
+                    ++next;
+                  }
                 }
-                if (!lit) {
+                if (!reached) {
                   c = next;
                   continue;
                 }
               }
-              c = sum_pixel(pixel, c, add_sun, samples);
+              c = sum_pixel(pixel, c, add_sun, spp, lit);
             }
           }
         });
-      };
-      if (spp == 1) {
-        sum_band(std::integral_constant<int, 1>{});
-      } else {
-        sum_band(spp);
       }
+      // The film holds this frame now.
+      for (size_t c = first; c < end; ++c) film_lit[c] = sun.enabled ? visible[c] : 0;
     };
     arena.execute([&] { tbb::parallel_for(0, bands, band_hard); });
     return;
@@ -953,15 +1008,18 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
         for (int x = cx0; x < cx1; ++x) {
           const size_t local = static_cast<size_t>(y - y0) * chunk_width + (x - cx0);
           uint32_t se = first_shadow[local];
-          sum_pixel(film.index(x, y), first_cached[local], [&](size_t, Color& d, Color& sp, float& v, uint32_t& lit) {
+          const size_t pixel = film.index(x, y);
+          uint32_t lit = 0;
+          sum_pixel(pixel, first_cached[local], [&](size_t, Color& d, Color& sp, float& v, uint32_t& lit_rays) {
             for (int j = 0; j < rays; ++j, ++se) {
               if (!shadow[se].visible) continue;
               d += shadow[se].diffuse;
               sp += shadow[se].specular;
               v += 1.0f;
-              ++lit;
+              ++lit_rays;
             }
-          }, spp);
+          }, spp, lit);
+          if (lit) sunlit[pixel] += lit;
         }
       }
     }
@@ -1098,7 +1156,29 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   int visibility_first = 0, visibility_end = 0;
   size_t visibility_stride = 0;
   std::vector<uint32_t> group_sunlit;  // a map-only group's tallies, until the group is done
-  std::vector<uint8_t> dark;           // sun-only frames: per pixel, no sun ray reaches it in the film's frame
+  std::vector<uint8_t> film_lit;       // hard-sun frames: per cached sample, the sun reached it in the film's frame
+  // A hard sun's sunlit samples, of frames [tallied, end) of the visibility group once they are shaded, into the
+  // counts (not as each frame is shaded: a pass per group over the per-pixel counts, not one per frame).
+  int tallied = 0;
+  const auto tally_shaded = [&](int end) {
+    std::vector<const uint8_t*> rows;
+    for (int g = std::max(tallied, visibility_first); g < std::min(end, visibility_end); ++g) {
+      const int slot = visibility_slot[static_cast<size_t>(g - visibility_first)];
+      if (slot >= 0) rows.push_back(visibility.data() + static_cast<size_t>(slot) * visibility_stride);
+    }
+    tallied = std::max(tallied, end);
+    if (rows.empty()) return;
+    arena.execute([&] {
+      tbb::parallel_for(0, bands, [&](int band) {  // a band's samples are its pixels'
+        const size_t band_end = cache.band_begin[static_cast<size_t>(band) + 1];
+        for (size_t c = cache.band_begin[static_cast<size_t>(band)]; c < band_end; ++c) {
+          uint32_t n = 0;
+          for (const uint8_t* row : rows) n += row[c];
+          counts.sunlit[cache.pixel_of[c]] += n;
+        }
+      });
+    });
+  };
   // trace_sun_rays at the machine's packet width; false when cancelled. No suns: nothing to trace.
   const auto trace_suns = [&](const std::vector<Light>& suns, const auto& seen, const auto& band_done) {
     if (suns.empty()) return true;
@@ -1118,7 +1198,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     if (!shade) {
       // No images wanted: only the sun's shadow rays, of up to kFrameGroup frames together.
       const auto frame_start = Clock::now();
-      const int group_begin = k, group_end = std::min(total, k + kFrameGroup);
+      const int group_begin = k, group_end = k + next_group_size(total - k, kFrameGroup);
       std::vector<Light> suns;
       for (int g = group_begin; g < group_end; ++g) {
         if (frames[mine[g]].sun_up) suns.push_back(study_sun_light(frames[mine[g]], options));
@@ -1155,10 +1235,11 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
       const bool trace_ahead = hard_sun;
       if (trace_ahead && cache.packet_begin.empty()) prepare_sun_lanes(hits, render.shading.mode, viewer, arena, cache);
       if (trace_ahead && k >= visibility_end) {
+        tally_shaded(visibility_end);  // before the group's visibility is overwritten
         const size_t per_frame = std::max<size_t>(1, cache.samples.size());
-        const int group = static_cast<int>(std::clamp<size_t>(kVisibilityBytes / per_frame, 1, kFrameGroup));
+        const int most = static_cast<int>(std::clamp<size_t>(kVisibilityBytes / per_frame, 1, kFrameGroup));
         visibility_first = k;
-        visibility_end = std::min(total, k + group);
+        visibility_end = k + next_group_size(total - k, most);
         std::vector<Light> suns;
         visibility_slot.assign(static_cast<size_t>(visibility_end - k), -1);
         for (int g = k; g < visibility_end; ++g) {
@@ -1187,11 +1268,11 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
         const bool same_ambient = frame.sun_up == frames[mine[k - 1]].sun_up;  // the sky's ambient is on by day
         if (wide) {
           shade_sun_frame<16>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
-                              *render.shading.ambient_light, same_ambient, bands, arena, film, dark, counts.sunlit,
+                              *render.shading.ambient_light, same_ambient, bands, arena, film, film_lit, counts.sunlit,
                               st.shadow_rays);
         } else {
           shade_sun_frame<8>(cache, hits, scene.lights[0], visible, accel, render, viewer, background,
-                             *render.shading.ambient_light, same_ambient, bands, arena, film, dark, counts.sunlit,
+                             *render.shading.ambient_light, same_ambient, bands, arena, film, film_lit, counts.sunlit,
                              st.shadow_rays);
         }
       }
@@ -1213,10 +1294,12 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
           counts.sunlit[p] += visible_sample_count(visibility[p], samples_per_pixel);
         }
       }
-      if (st.sun_only_shading) {  // the pixels no sun ray reaches in this film (all of them at night)
-        dark.resize(counts.pixel_count());
+      if (st.sun_only_shading && hard_sun) {  // the samples the sun may reach in this film (a pixel's, if any does)
+        assign_on_huge_pages(film_lit, cache.samples.size(), 0);
         const float* visibility = film.light_visibility.data();
-        for (size_t p = 0; p < counts.pixel_count(); ++p) dark[p] = frame.sun_up && visibility[p] > 0.0f ? 0 : 1;
+        for (size_t c = 0; c < cache.samples.size(); ++c) {
+          film_lit[c] = frame.sun_up && visibility[cache.samples[c].pixel] > 0.0f ? 1 : 0;
+        }
       }
       // Phong re-shading reads the cache alone: the surface records are no longer needed.
       if (st.sun_only_shading && render.shading.mode == ShadingMode::phong) hits.surfaces = {};
@@ -1229,6 +1312,7 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     }
     report(StudyProgress::Phase::rendering_frames, k + 1, 0.0, k + 1 == total);
   }
+  if (hard_sun) tally_shaded(static_cast<int>(counts.frames));  // the last group's frames done (counts.frames of them)
   report(StudyProgress::Phase::done, counts.frames, 0.0, true);
   return counts;
 }

@@ -521,15 +521,22 @@ std::string first_difference(const Film& a, const Film& b) {
 TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
   // After its first frame a study re-shades only the sun over cached materials, surface layers and the scene's
   // own lights. Every frame's film must be the one render_hits makes of that frame, to the bit: every shading
-  // mode, a hard sun at 2 samples per pixel and a soft one at 3 rays per sample, the sun up and down (06:00 and
-  // 18:00 are night in a Zurich December, 09:00-15:00 day). Every 30 minutes: the frames after the first take
-  // their sun's visibility from shadow rays traced 16 frames at a time, so this spans two groups.
+  // mode, a hard sun at 2 samples per pixel and at 1 (its own code), a soft one at 3 rays per sample, the sun up
+  // and down (06:00 and 18:00 are night in a Zurich December, 09:00-15:00 day). Every 30 minutes: the frames after
+  // the first take their sun's visibility from shadow rays traced 16 frames at a time, so this spans two groups.
+  // The hard sun at 1 sample also starts by day (10:00 to 22:00): the first frame's shadows are then the film's.
+  struct Case {
+    double diameter;
+    int spp;
+    int from_hour;
+  };
   for (ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud, ShadingMode::flat}) {
-    for (double diameter : {0.0, 0.53}) {
-      StudyOptions o = zurich_study({2024, 12, 21}, 6 * 60, 18 * 60, 30);
+    for (const Case& c : {Case{0.0, 2, 6}, Case{0.0, 1, 10}, Case{0.53, 1, 6}}) {
+      const double diameter = c.diameter;
+      StudyOptions o = zurich_study({2024, 12, 21}, c.from_hour * 60, (c.from_hour + 12) * 60, 30);
       o.render.width = 64;
       o.render.height = 48;
-      o.render.spp = diameter > 0.0 ? 1 : 2;
+      o.render.spp = c.spp;
       o.render.shading.mode = mode;
       o.render.aovs = study_frame_aovs();
       o.sun_angular_diameter_deg = diameter;
@@ -564,7 +571,7 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
         Film reference;
         render_hits(scene, &accel, camera, r, hits, reference);
         EXPECT_EQ(first_difference(films[k], reference), "")
-            << "mode " << static_cast<int>(mode) << ", sun " << diameter << "°, frame " << k;
+            << "mode " << static_cast<int>(mode) << ", sun " << diameter << "°, spp " << c.spp << ", frame " << k;
         for (size_t p = 0; p < counts.pixel_count(); ++p) {
           const float v = reference.light_visibility[p];
           sunlit[p] += frames[k].sun_up ? visible_sample_count(v, counts.samples_per_pixel()) : 0u;
@@ -574,12 +581,13 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
       }
       EXPECT_EQ(counts.sunlit, sunlit);  // the tallies are the reference films' visibility
       // The test sees what it means to: sun and shadow, night frames, the lamp's light, the checker's colours.
-      EXPECT_FALSE(frames[0].sun_up);
-      EXPECT_TRUE(frames[12].sun_up);
+      EXPECT_EQ(frames[0].sun_up, c.from_hour == 10);
+      const size_t noon_frame = static_cast<size_t>(12 - c.from_hour) * 2;  // 12:00
+      EXPECT_TRUE(frames[noon_frame].sun_up);
       EXPECT_FALSE(frames[24].sun_up);
       EXPECT_GT(lit_pixels, 0u);
       EXPECT_GT(shadowed_pixels, 0u);
-      const Film& noon = films[12];
+      const Film& noon = films[noon_frame];
       const size_t pixels = noon.pixel_count();
       float lamp = 0.0f;
       std::set<float> albedo_reds;
@@ -589,6 +597,51 @@ TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
       }
       EXPECT_GT(lamp, 0.0f);
       EXPECT_GT(albedo_reds.size(), 4u);
+    }
+  }
+}
+
+TEST(Study, TheFirstFramesSunlitPixelsAreReshadedWhenTheSunLeavesThem) {
+  // A hard sun's frames leave a pixel as the film holds it when the sun reaches it neither now nor in the film's
+  // frame. The first frame is a full render: the pixels its sun reached must be re-shaded when shadow covers
+  // them. Noon, then 16:15, when the low sun has left much of what it lit at noon (a step of 255 minutes).
+  for (ShadingMode mode : {ShadingMode::phong, ShadingMode::gouraud}) {
+    for (int spp : {1, 2}) {
+      StudyOptions o = zurich_study({2024, 12, 21}, 12 * 60, 16 * 60 + 15, 255);
+      o.render.width = 64;
+      o.render.height = 48;
+      o.render.spp = spp;
+      o.render.shading.mode = mode;
+      o.render.aovs = study_frame_aovs();
+      o.keep_lights = true;  // the scene's ambient and lamp, as the reference renders them
+      Scene scene = shading_scene();
+      const Camera camera = scene.cameras[0];
+      add_study_sun(scene, o);
+      const Accel accel(scene);
+      const std::vector<StudyFrame> frames = study_frames(o);
+      ASSERT_EQ(frames.size(), 2u);
+      ASSERT_TRUE(frames[0].sun_up && frames[1].sun_up);
+      std::vector<Film> films;
+      StudyStats stats;
+      run_study(scene, accel, camera, frames, o, [&](const StudyFrame&, const Film& film) { films.push_back(film); },
+                &stats);
+      ASSERT_TRUE(stats.sun_only_shading);
+      ASSERT_EQ(films.size(), 2u);
+      RenderOptions r = o.render;
+      r.aovs.add(Aov::light_visibility);
+      r.shading.shadows = true;
+      r.shading.ambient_light = scene.ambient + o.sky_ambient;
+      const PrimaryHits hits = trace_primary_hits(scene, accel, camera, r);
+      scene.lights[0] = study_sun_light(frames[1], o);
+      Film reference;
+      render_hits(scene, &accel, camera, r, hits, reference);
+      EXPECT_EQ(first_difference(films[1], reference), "") << "mode " << static_cast<int>(mode) << ", spp " << spp;
+      // The test sees what it means to: pixels lit at noon and wholly in shadow at 16:15.
+      size_t left = 0;
+      for (size_t p = 0; p < reference.pixel_count(); ++p) {
+        left += films[0].light_visibility[p] > 0.0f && reference.light_visibility[p] == 0.0f;
+      }
+      EXPECT_GT(left, reference.pixel_count() / 40) << left;
     }
   }
 }
