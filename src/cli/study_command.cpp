@@ -73,7 +73,8 @@ class StudyBar {
                                  : fmt::format("frame {}/{}", p.frames_done, p.frames_total);
     fmt::print(stderr, "\rstudy [{}{}] {:3.0f}% {}, {:.1f} s elapsed, ETA {} ", std::string(filled, '#'),
                std::string(kWidth - filled, ' '), 100.0 * p.fraction, what, p.elapsed_seconds,
-               p.eta_seconds > 0.0 ? fmt::format("{:.1f} s", p.eta_seconds) : std::string("-"));
+               // "-" until there is an estimate; 0.0 s once the whole study is done
+               p.eta_seconds > 0.0 || p.fraction >= 1.0 ? fmt::format("{:.1f} s", p.eta_seconds) : std::string("-"));
     std::fflush(stderr);
     drawn_ = true;
   }
