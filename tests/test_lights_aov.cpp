@@ -341,30 +341,29 @@ TEST(LightsAov, SplitLightImagesAndSidecarDescribeTheRender) {
 
 // 13 hits spread over a smooth unit sphere (one packet, three lanes short of full) and a viewer in front of it.
 constexpr int kSphereLanes = 13;
-void sphere_hits(Scene& scene, SurfacePoint (&sp)[kSphereLanes]) {
-  scene.materials.push_back(test::plain_material(Color(0.5f), Color(0.3f)));
-  add_mesh_object(scene, make_icosphere(2, 1.0f), Mat4(1.0f), "ball");
-  const uint32_t triangles = scene.meshes[0].triangle_count();
-  for (int i = 0; i < kSphereLanes; ++i) {
-    const uint32_t primitive = (37u * static_cast<uint32_t>(i) + 5u) % triangles;
-    make_surface_point(scene, 0, primitive, Vec2(0.2f + 0.05f * static_cast<float>(i % 4), 0.3f), Vec3(0, 0, -1), sp[i]);
-  }
-}
-
-Viewer sphere_viewer() {
+struct SphereHits {
+  Scene scene;
+  SurfacePoint sp[kSphereLanes];
   Viewer viewer;
-  viewer.eye = Vec3(0.0f, 0.5f, 4.0f);
-  return viewer;
-}
+  SphereHits() {
+    scene.materials.push_back(test::plain_material(Color(0.5f), Color(0.3f)));
+    add_mesh_object(scene, make_icosphere(2, 1.0f), Mat4(1.0f), "ball");
+    const uint32_t triangles = scene.meshes[0].triangle_count();
+    for (int i = 0; i < kSphereLanes; ++i) {
+      const uint32_t primitive = (37u * static_cast<uint32_t>(i) + 5u) % triangles;
+      make_surface_point(scene, 0, primitive, Vec2(0.2f + 0.05f * static_cast<float>(i % 4), 0.3f), Vec3(0, 0, -1), sp[i]);
+    }
+    viewer.eye = Vec3(0.0f, 0.5f, 4.0f);
+  }
+};
 
 TEST(LightsAov, IlluminatePacketGivesEachLanesIlluminate) {
   // 13 hits on a smooth sphere (one packet, three lanes short of full), each with its own material values,
   // under a point light and a spot: the lane-parallel evaluation must give every lane's illuminate() bit
   // for bit, in each shading mode.
-  Scene scene;
-  SurfacePoint sp[kSphereLanes];
-  sphere_hits(scene, sp);
-  const Viewer viewer = sphere_viewer();
+  const SphereHits hits;
+  const SurfacePoint* const sp = hits.sp;
+  const Viewer& viewer = hits.viewer;
   constexpr int kLanes = kSphereLanes;
   ReflectionParams params[kLanes];
   Vec2 u[kLanes];
@@ -404,10 +403,9 @@ TEST(LightsAov, PreparedLanesGiveEachLanesIlluminateUnderEverySun) {
   // The same 13 hits, prepared once, then lit by several suns (directional lights without a disc) in turn, as a
   // sun study's steps do: every lane must get its own illuminate()'s diffuse and specular bit for bit, in each
   // shading mode and normalisation, with the material terms set once and the rest of `in` reused.
-  Scene scene;
-  SurfacePoint sp[kSphereLanes];
-  sphere_hits(scene, sp);
-  const Viewer viewer = sphere_viewer();
+  const SphereHits hits;
+  const SurfacePoint* const sp = hits.sp;
+  const Viewer& viewer = hits.viewer;
   constexpr int kLanes = kSphereLanes;
   std::vector<Light> suns;
   for (const Vec3 direction : {Vec3(-0.3f, -1.0f, -0.4f), Vec3(0.8f, -0.5f, 0.1f), Vec3(0.0f, 0.2f, 1.0f)}) {
