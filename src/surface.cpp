@@ -65,6 +65,26 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
   float (&b)[3][kMaxLanes] = out.barycentric;
   float dir[3][kMaxLanes];
   int32_t has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
+  // The lanes' triangles first, in passes that each only load or prefetch: the cache misses of all the lanes'
+  // index rows, then of their vertices' data, are in flight together. (In one pass, the lane body is too long for
+  // the core to run ahead to the next lanes' loads: on the 1M-triangle terrain, the index and first position
+  // loads stalled for two fifths of this function's time.)
+  uint32_t triangle[kMaxLanes][3];
+  const auto lane_mesh = [&](int i) -> const Mesh& { return scene.meshes[scene.instances[instance_index[i]].mesh]; };
+  for (int i = 0; i < lanes; ++i) {
+    if (active[i]) __builtin_prefetch(&lane_mesh(i).indices[3 * static_cast<size_t>(primitive[i])]);
+  }
+  for (int i = 0; i < lanes; ++i) {
+    if (!active[i]) continue;
+    const Mesh& m = lane_mesh(i);
+    triangle_vertices(m, primitive[i], triangle[i]);
+    for (const uint32_t v : triangle[i]) {
+      __builtin_prefetch(&m.positions[v]);
+      if (!m.normals.empty()) __builtin_prefetch(&m.normals[v]);
+      if (!m.uvs[0].empty()) __builtin_prefetch(&m.uvs[0][v]);
+    }
+  }
+
   // What a run of lanes on the same instance shares (packets mostly hit one), looked up once per run.
   uint32_t looked_up = kNoId;
   const Instance* instance = nullptr;
@@ -88,8 +108,7 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
       mesh = &scene.meshes[instance->mesh];
       mesh_double_sided = scene.materials[mesh->material].double_sided ? 1 : 0;
     }
-    uint32_t v[3];
-    triangle_vertices(*mesh, primitive[i], v);
+    const uint32_t* v = triangle[i];
     Vec3 pv[3] = {mesh->positions[v[0]], mesh->positions[v[1]], mesh->positions[v[2]]};
     if (!instance->identity) {
       for (Vec3& pk : pv) pk = transform_point(instance->world_from_object, pk);
