@@ -14,16 +14,23 @@ namespace phongrt {
 
 // Reserves v's storage for n elements and asks for huge pages for the whole 2 MiB pages inside it: on fresh
 // memory (a block this large is its own mmap), before the first touch, those faults then come in 2 MiB pages
-// (the block's unaligned head and tail stay in 4 KiB pages). A no-op where THP is off, and harmless on memory
-// already touched.
+// (the block's unaligned head and tail stay in 4 KiB pages). Then the storage is populated in one call, not a
+// fault at a time: the head and tail, up to 4 MiB of 4 KiB pages, had cost about 6 ms a buffer on the VM
+// (a 960×540 film's 12 layers took 75-80 ms to allocate, 45-50 ms populated; a 100 MB buffer 130 ms, 10 ms).
+// Each step is a no-op where the kernel lacks it (THP off; MADV_POPULATE_WRITE is Linux 5.14), and harmless on
+// memory already touched.
 template <typename T>
 void reserve_on_huge_pages(std::vector<T>& v, size_t n) {
-  constexpr uintptr_t kHugePage = uintptr_t(2) << 20;
+  constexpr uintptr_t kHugePage = uintptr_t(2) << 20, kPage = uintptr_t(4) << 10;
   v.reserve(n);
-  const uintptr_t start = reinterpret_cast<uintptr_t>(v.data());
+  const uintptr_t start = reinterpret_cast<uintptr_t>(v.data()), end = start + n * sizeof(T);
   const uintptr_t first = (start + kHugePage - 1) & ~(kHugePage - 1);
-  const uintptr_t last = (start + n * sizeof(T)) & ~(kHugePage - 1);
+  const uintptr_t last = end & ~(kHugePage - 1);
   if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#ifdef MADV_POPULATE_WRITE
+  const uintptr_t page = start & ~(kPage - 1);
+  if (n * sizeof(T) >= kHugePage / 8) madvise(reinterpret_cast<void*>(page), end - page, MADV_POPULATE_WRITE);
+#endif
 }
 
 // v.resize(n), the new storage on huge pages.
