@@ -14,9 +14,9 @@ namespace phongrt {
 
 // Reserves v's storage for n elements and asks for huge pages for the whole 2 MiB pages inside it: on fresh
 // memory (a block this large is its own mmap), before the first touch, those faults then come in 2 MiB pages
-// (the block's unaligned head and tail stay in 4 KiB pages). Then the storage is populated in one call, not a
-// fault at a time: the head and tail, up to 4 MiB of 4 KiB pages, had cost about 6 ms a buffer on the VM
-// (a 960×540 film's 12 layers took 75-80 ms to allocate, 45-50 ms populated; a 100 MB buffer 130 ms, 10 ms).
+// (the block's unaligned head and tail stay in 4 KiB pages). Then storage of 256 KiB or more is populated in one
+// call, not a fault at a time: the head and tail, up to 4 MiB of 4 KiB pages, had cost about 6 ms a buffer on the
+// VM (a 960×540 film's 12 layers took 75-80 ms to allocate, 42 ms populated; a 100 MB buffer 130 ms, 10 ms).
 // Each step is a no-op where the kernel lacks it (THP off; MADV_POPULATE_WRITE is Linux 5.14), and harmless on
 // memory already touched.
 template <typename T>
