@@ -65,19 +65,6 @@ struct Job {
   Color background;
 };
 
-// The sample's offset inside its pixel, in [0,1)² (the centre, exactly, with one sample).
-Vec2 pixel_sample_offset(const RenderOptions& options, uint32_t x, uint32_t y, uint32_t s) {
-  if (options.spp == 1) return Vec2(0.5f);
-  const Vec2 u = sobol_owen_2d(s, pattern_seed(x, y, SampleDimension::pixel, 0, options.seed));
-  if (options.filter == PixelFilter::box) return u;
-  // Truncated isotropic Gaussian by inverting its radial CDF 1 − exp(−r²/2σ²) on [0, 3σ].
-  const float sigma = options.gaussian_sigma;
-  const float tail = 1.0f - std::exp(-4.5f);  // CDF at r = 3σ
-  const float r = sigma * std::sqrt(-2.0f * std::log(1.0f - u.x * tail));
-  const float phi = 2.0f * kPi * u.y;
-  return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
-}
-
 template <typename T>
 void fill_prefix(std::vector<T>& v, size_t n, T value) {
   if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
@@ -253,6 +240,18 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
 }
 
 }  // namespace
+
+Vec2 pixel_sample_offset(const RenderOptions& options, uint32_t x, uint32_t y, uint32_t s) {
+  if (options.spp == 1) return Vec2(0.5f);
+  const Vec2 u = sobol_owen_2d(s, pattern_seed(x, y, SampleDimension::pixel, 0, options.seed));
+  if (options.filter == PixelFilter::box) return u;
+  // Truncated isotropic Gaussian by inverting its radial CDF 1 − exp(−r²/2σ²) on [0, 3σ].
+  const float sigma = options.gaussian_sigma;
+  const float tail = 1.0f - std::exp(-4.5f);  // CDF at r = 3σ
+  const float r = sigma * std::sqrt(-2.0f * std::log(1.0f - u.x * tail));
+  const float phi = 2.0f * kPi * u.y;
+  return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
+}
 
 void validate_render_options(const RenderOptions& options) {
   const auto fail = [](const std::string& what) { throw Error("", "render options", what); };

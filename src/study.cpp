@@ -432,6 +432,63 @@ size_t cache_bytes_per_sample(bool shading, size_t own_lights, int points) {
                                          : 0);
 }
 
+// What the hits' surface records are rebuilt from: the scene, the hits, and the camera rays the render traced them
+// with (its camera, prepared for the image, and its options).
+struct PrimaryRays {
+  const Scene& scene;
+  const PrimaryHits& hits;
+  CameraRays camera;
+  const RenderOptions& options;
+};
+
+// The surface records of cached samples, for one thread walking them in order: the hits' kept records, or, where
+// the study did not keep them, rebuilt kMaxLanes samples at a time as the render builds them (the same camera ray
+// into make_surface_points: the same bits). Rebuilding one takes 30-40 ns of CPU; keeping it, 180 bytes.
+class CachedSurfaces {
+ public:
+  CachedSurfaces(const PrimaryRays& rays, const SunCache& cache) : rays_(rays), cache_(cache) {}
+
+  // Cached sample c's record. A rebuild covers c and the samples after it, before `end`.
+  const SurfacePoint& at(size_t c, size_t end) {
+    const CachedSample& cs = cache_.samples[c];
+    const PrimaryHits& hits = rays_.hits;
+    if (!hits.surfaces.empty()) return hits.surfaces[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample];
+    if (c < first_ || c >= first_ + count_) rebuild(c, std::min<size_t>(end - c, kMaxLanes));
+    return points_[c - first_];
+  }
+
+ private:
+  void rebuild(size_t c0, size_t n) {
+    const PrimaryHits& hits = rays_.hits;
+    const uint32_t width = static_cast<uint32_t>(hits.width);
+    int32_t active[kMaxLanes] = {};
+    uint32_t instance[kMaxLanes], primitive[kMaxLanes];
+    Vec2 bary[kMaxLanes];
+    Vec3 direction[kMaxLanes];
+    for (size_t lane = 0; lane < n; ++lane) {
+      const CachedSample& cs = cache_.samples[c0 + lane];
+      const uint32_t x = cs.pixel % width, y = cs.pixel / width;
+      const PrimaryHit& hit = hits.hits[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample];
+      active[lane] = -1;
+      instance[lane] = hit.instance, primitive[lane] = hit.primitive;
+      bary[lane] = Vec2(hit.u, hit.v);
+      const Vec2 film = Vec2(static_cast<float>(x), static_cast<float>(y)) +
+                        pixel_sample_offset(rays_.options, x, y, cs.sample);
+      direction[lane] = generate_ray(rays_.camera, film).direction;
+    }
+    make_surface_points(rays_.scene, static_cast<int>(n), active, instance, primitive, bary, direction, lanes_);
+    for (size_t lane = 0; lane < n; ++lane) points_[lane] = lanes_.point(static_cast<int>(lane));
+    first_ = c0;
+    count_ = n;
+  }
+
+  const PrimaryRays& rays_;
+  const SunCache& cache_;
+  size_t first_ = 0, count_ = 0;
+  SurfaceLanes lanes_;
+  SurfacePoint points_[kMaxLanes];
+};
+
 // Cached sample c's record and reflection parameters into lane `lane` of `lanes` and `params`, as
 // illuminate_packet reads them. `hits` must hold surface records unless the mode is Phong.
 void set_cached_lane(const SunCache& cache, const PrimaryHits& hits, ShadingMode mode, SurfaceLanes& lanes,
@@ -483,8 +540,9 @@ void prepare_sun_lanes(const PrimaryHits& hits, ShadingMode mode, const Viewer& 
   });
 }
 
-// The cached samples' shadow-ray starts, from the hits' surface records.
-void cache_samples(const PrimaryHits& hits, ShadingMode mode, tbb::task_arena& arena, SunCache& cache) {
+// The cached samples' shadow-ray starts, from the hits' surface records (kept or rebuilt).
+void cache_samples(const PrimaryRays& rays, ShadingMode mode, tbb::task_arena& arena, SunCache& cache) {
+  const PrimaryHits& hits = rays.hits;
   const int bands = band_count(hits.height);
   const size_t spp = static_cast<size_t>(hits.spp);
   const auto covered = [&](size_t pixel, size_t s) { return hits.hits[pixel * spp + s].instance != kNoId; };
@@ -505,12 +563,16 @@ void cache_samples(const PrimaryHits& hits, ShadingMode mode, tbb::task_arena& a
             const size_t pixel = static_cast<size_t>(y) * hits.width + x;
             for (size_t s = 0; s < spp; ++s) {
               if (!covered(pixel, s)) continue;
-              cache.samples[next++] = {sun_shadow_start(hits.surfaces[pixel * spp + s], mode),
-                                       static_cast<uint32_t>(pixel), static_cast<uint32_t>(s)};
+              cache.samples[next++] = {{}, static_cast<uint32_t>(pixel), static_cast<uint32_t>(s)};  // start below
             }
           }
         }
       });
+      CachedSurfaces surfaces(rays, cache);
+      const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
+      for (size_t c = cache.band_begin[static_cast<size_t>(band)]; c < end; ++c) {
+        cache.samples[c].start = sun_shadow_start(surfaces.at(c, end), mode);
+      }
     });
   });
 }
@@ -518,12 +580,14 @@ void cache_samples(const PrimaryHits& hits, ShadingMode mode, tbb::task_arena& a
 // The shading constants of the cached samples: materials as shade_packet evaluates them, and the colours
 // of the scene's own lights (scene.lights[1..]), from shade_packet itself with the sun (light 0) switched off.
 template <int W>
-void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, const RenderOptions& render,
+void cache_shading(Scene& scene, const Accel& accel, const PrimaryRays& rays, const RenderOptions& render,
                    const Viewer& viewer, tbb::task_arena& arena, SunCache& cache, uint64_t& shadow_rays) {
+  const PrimaryHits& hits = rays.hits;
   const size_t n = cache.samples.size(), lights = scene.lights.size();
-  const auto sample_surface = [&](size_t c) -> const SurfacePoint& {
+  const auto material_of = [&](size_t c) {
     const CachedSample& cs = cache.samples[c];
-    return hits.surfaces[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample];
+    const PrimaryHit& hit = hits.hits[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample];
+    return scene.meshes[scene.instances[hit.instance].mesh].material;  // as make_surface_points has it
   };
   cache.covered.resize(hits.hits.size());
   for (size_t i = 0; i < hits.hits.size(); ++i) cache.covered[i] = hits.hits[i].instance != kNoId ? 1 : 0;
@@ -550,7 +614,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
   for (size_t b = 0; b < bands; ++b) {
     size_t textured = 0;
     for (size_t c = cache.band_begin[b]; c < cache.band_begin[b + 1]; ++c) {
-      textured += is_uniform(scene.materials[sample_surface(c).material]) ? 0 : 1;
+      textured += is_uniform(scene.materials[material_of(c)]) ? 0 : 1;
     }
     textured_begin[b + 1] = textured_begin[b] + textured;
   }
@@ -561,8 +625,9 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
   arena.execute([&] {
     tbb::parallel_for(size_t(0), bands, [&](size_t b) {
       size_t next = first_textured + textured_begin[b];
+      CachedSurfaces surfaces(rays, cache);
       for (size_t c = cache.band_begin[b]; c < cache.band_begin[b + 1]; ++c) {
-        const SurfacePoint& sp = sample_surface(c);
+        const SurfacePoint& sp = surfaces.at(c, cache.band_begin[b + 1]);
         const Material& material = scene.materials[sp.material];
         cache.position[c] = sp.position;
         if (is_uniform(material)) {
@@ -597,19 +662,20 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
       ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
       ShadedBatch<W> shaded;
       shaded.lights = results.data();
-      uint64_t rays = 0;
+      CachedSurfaces surfaces(rays, cache);
+      uint64_t traced_here = 0;
       for (size_t c0 = range.begin(); c0 < range.end(); c0 += W) {
         const int lanes = static_cast<int>(std::min<size_t>(W, range.end() - c0));
         batch.active = {};
         for (int lane = 0; lane < lanes; ++lane) {
           const CachedSample& cs = cache.samples[c0 + lane];
           batch.active.lanes[lane] = -1;
-          batch.surface.set(lane, sample_surface(c0 + lane));
+          batch.surface.set(lane, surfaces.at(c0 + lane, range.end()));
           batch.pixel_x[lane] = cs.pixel % static_cast<uint32_t>(hits.width);
           batch.pixel_y[lane] = cs.pixel / static_cast<uint32_t>(hits.width);
           batch.sample_index[lane] = cs.sample;
         }
-        shade_packet(context, batch, shaded, rays);
+        shade_packet(context, batch, shaded, traced_here);
         for (int lane = 0; lane < lanes; ++lane) {
           for (size_t l = 1; l < lights; ++l) {
             const LightResult& r = results[l * W + lane];
@@ -617,7 +683,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryHits& hits, co
           }
         }
       }
-      traced += rays;
+      traced += traced_here;
     });
   });
   scene.lights[0] = sun;
@@ -1114,7 +1180,13 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
     report(StudyProgress::Phase::tracing_primary_hits, 0, double(p.tiles_done) / std::max<size_t>(1, p.tiles_total), false);
   };
   const auto trace_start = Clock::now();
-  PrimaryHits hits = trace_primary_hits(scene, accel, camera, trace, st.kept_surfaces);
+  // The hits' surface records are kept where frames read them: frames shaded in full, and re-shading by Gouraud
+  // or flat shading (the triangle's vertices). A map and Phong re-shading read only the cache, so there the records
+  // are rebuilt as the cache is built, and the first frame renders from the hits: up to three passes of 30-40 ns of
+  // CPU a sample, against 180 bytes a sample first touched, written and read back (memory this VM charges about
+  // 1.5 ms a MB for when the process has not touched it lately).
+  const bool frames_read_records = shade && !(st.sun_only_shading && render.shading.mode == ShadingMode::phong);
+  PrimaryHits hits = trace_primary_hits(scene, accel, camera, trace, st.kept_surfaces && frames_read_records);
   st.primary_rays = samples;
   for (size_t p = 0; p < counts.pixel_count(); ++p) {
     uint32_t covered = 0;
@@ -1127,18 +1199,17 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   tbb::task_arena arena(render.threads > 0 ? render.threads : tbb::task_arena::automatic);
   const bool wide = Accel::native_packet_width() == 16 && render.packet_width != 8;
   const int bands = band_count(counts.height);
-  const Viewer viewer = viewer_of(prepare_camera(camera, render.width, render.height));
+  const PrimaryRays rays{scene, hits, prepare_camera(camera, render.width, render.height), render};
+  const Viewer viewer = viewer_of(rays.camera);
   SunCache cache;
   if (!shade || st.sun_only_shading) {
-    cache_samples(hits, render.shading.mode, arena, cache);
+    cache_samples(rays, render.shading.mode, arena, cache);
     if (st.sun_only_shading) {
       if (wide) {
-        cache_shading<16>(scene, accel, hits, render, viewer, arena, cache, st.shadow_rays);
+        cache_shading<16>(scene, accel, rays, render, viewer, arena, cache, st.shadow_rays);
       } else {
-        cache_shading<8>(scene, accel, hits, render, viewer, arena, cache, st.shadow_rays);
+        cache_shading<8>(scene, accel, rays, render, viewer, arena, cache, st.shadow_rays);
       }
-    } else {
-      hits.surfaces = {};  // the shadow-ray starts are all a frame reads now
     }
   }
   st.trace_seconds = seconds_since(trace_start);
@@ -1301,8 +1372,6 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
           film_lit[c] = frame.sun_up && visibility[cache.samples[c].pixel] > 0.0f ? 1 : 0;
         }
       }
-      // Phong re-shading reads the cache alone: the surface records are no longer needed.
-      if (st.sun_only_shading && render.shading.mode == ShadingMode::phong) hits.surfaces = {};
     }
     st.frames_seconds += seconds_since(frame_start);
     if (sink) {

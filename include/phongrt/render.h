@@ -61,6 +61,10 @@ struct RenderOptions {
 /// Number of tiles render() splits an image into for these options.
 size_t tile_count(const RenderOptions& options);
 
+/// Where pixel sample s of pixel (x, y) lies inside the pixel, in [0,1)² (its centre with one sample per pixel):
+/// the render's camera ray for it goes through film point (x, y) + this offset.
+Vec2 pixel_sample_offset(const RenderOptions& options, uint32_t x, uint32_t y, uint32_t s);
+
 /// What a camera sample sees: the instance and triangle it hits, where (barycentrics u, v as Embree's:
 /// P = (1−u−v)·p0 + u·p1 + v·p2) and at what depth t (camera-space, along −Z). instance = kNoId: nothing.
 struct PrimaryHit {

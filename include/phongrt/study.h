@@ -222,7 +222,7 @@ struct StudyStats {
   double sink_seconds = 0.0;     ///< time spent in the frame sink (writing images)
   uint64_t primary_rays = 0;
   uint64_t shadow_rays = 0;
-  bool kept_surfaces = false;    ///< the hits' surface records were cached (memory allowed it)
+  bool kept_surfaces = false;    ///< memory allowed caching the hits' surface records (kept where frames read them)
   bool shaded_frames = false;    ///< frames were shaded (a sink wants images); else only shadow rays traced
   bool sun_only_shading = false; ///< frames after the first re-shaded only the sun's light (the rest cached)
   bool cancelled = false;
