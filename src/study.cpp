@@ -1158,7 +1158,8 @@ SunHoursCounts run_study(Scene& scene, const Accel& accel, const Camera& camera,
   if (!sink) render.aovs = AovSet{}.add(Aov::light_visibility);  // nobody looks at the other layers
 
   // What may be cached, within a quarter of the memory budget: the surface records of the hits with the
-  // frames' compact shadow-ray starts, and for frames with images the shading constants too.
+  // frames' compact shadow-ray starts, and for frames with images the shading constants too. (The records are
+  // counted even where they are rebuilt rather than kept, below: a bound on the safe side.)
   const size_t samples = counts.pixel_count() * counts.spp;
   const double cache_budget =
       0.25 * static_cast<double>(options.max_memory_bytes ? options.max_memory_bytes : default_memory_limit());
