@@ -41,6 +41,7 @@ add_library(phongrt_lib STATIC
   src/error.cpp
   src/film.cpp
   src/image_io.cpp
+  src/isa.cpp
   src/legend.cpp
   src/light.cpp
   src/material.cpp

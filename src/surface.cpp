@@ -1,6 +1,8 @@
 // surface.cpp — hit → SurfacePoint, and shadow-ray origins.
 #include "phongrt/surface.h"
 
+#include "isa_target.h"
+
 #include <limits>
 
 #if defined(__SSE2__)
@@ -53,18 +55,37 @@ void safe_normalize_lanes(float* x, float* y, float* z, const float* fx, const f
 #endif
 }
 
-}  // namespace
+#if PHONGRT_AVX512_KERNELS
+// safe_normalize_lanes() of all 16 lanes in one AVX-512 register per component: the same operations.
+PHONGRT_TARGET_AVX512 void safe_normalize_lanes_avx512(float* x, float* y, float* z, const float* fx, const float* fy,
+                                                       const float* fz) {
+  const __m512 vx = _mm512_loadu_ps(x), vy = _mm512_loadu_ps(y), vz = _mm512_loadu_ps(z);
+  const __m512 len2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(vx, vx), _mm512_mul_ps(vy, vy)), _mm512_mul_ps(vz, vz));
+  const __mmask16 usable = _mm512_cmp_ps_mask(len2, _mm512_set1_ps(1e-30f), _CMP_GT_OQ) &
+                           _mm512_cmp_ps_mask(len2, _mm512_set1_ps(std::numeric_limits<float>::max()), _CMP_LE_OQ);
+  // (The masked square root: g++ 12 warns of an uninitialised value inside the unmasked intrinsic, GCC bug 105593.)
+  const __m512 scale = _mm512_div_ps(_mm512_set1_ps(1.0f), _mm512_maskz_sqrt_ps(0xffff, len2));
+  _mm512_storeu_ps(x, _mm512_mask_blend_ps(usable, _mm512_loadu_ps(fx), _mm512_mul_ps(vx, scale)));
+  _mm512_storeu_ps(y, _mm512_mask_blend_ps(usable, _mm512_loadu_ps(fy), _mm512_mul_ps(vy, scale)));
+  _mm512_storeu_ps(z, _mm512_mask_blend_ps(usable, _mm512_loadu_ps(fz), _mm512_mul_ps(vz, scale)));
+}
+#endif
 
-void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance_index,
-                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out) {
-  // Gather, lane by lane: the triangles' world-space vertices and normals, as arrays of components, and the
-  // lanes' ids and uvs. Inactive lanes hold a harmless unit triangle.
-  lanes = std::clamp(lanes, 0, kMaxLanes);  // the lane arrays' size
+// What the gather hands the lane loops besides the records' own arrays.
+struct GatheredLanes {
+  float dir[3][kMaxLanes];
+  int32_t has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
+};
+
+// Gather, lane by lane: the triangles' world-space vertices and normals, as arrays of components, and the lanes'
+// ids and uvs. Every lane of `out` is written; inactive lanes hold a harmless unit triangle.
+[[gnu::always_inline]] inline void gather_lanes(const Scene& scene, int lanes, const int32_t* active,
+                                                const uint32_t* instance_index, const uint32_t* primitive,
+                                                const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
+                                                GatheredLanes& g) {
   float (&p)[3][3][kMaxLanes] = out.vertex_position;
   float (&n)[3][3][kMaxLanes] = out.vertex_normal;
   float (&b)[3][kMaxLanes] = out.barycentric;
-  float dir[3][kMaxLanes];
-  int32_t has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
   // The lanes' triangles first, in passes that each only load or prefetch: the cache misses of all the lanes'
   // index rows, then of their vertices' data, are in flight together. (In one pass, the lane body is too long for
   // the core to run ahead to the next lanes' loads: on the 1M-triangle terrain, the index and first position
@@ -95,11 +116,11 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
       for (int k = 0; k < 3; ++k) {
         for (int c = 0; c < 3; ++c) p[k][c][i] = k > 0 && c == k - 1 ? 1.0f : 0.0f, n[k][c][i] = 0.0f;
         b[k][i] = k == 0 ? 1.0f : 0.0f;
-        dir[k][i] = k == 2 ? -1.0f : 0.0f;
+        g.dir[k][i] = k == 2 ? -1.0f : 0.0f;
       }
       for (int set = 0; set < 2; ++set) out.uv[set][0][i] = out.uv[set][1][i] = 0.0f;
       out.instance[i] = out.mesh[i] = out.primitive[i] = out.material[i] = out.object[i] = 0;
-      has_normals[i] = flips[i] = double_sided[i] = 0;
+      g.has_normals[i] = g.flips[i] = g.double_sided[i] = 0;
       continue;
     }
     if (instance_index[i] != looked_up) {
@@ -114,15 +135,15 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
       for (Vec3& pk : pv) pk = transform_point(instance->world_from_object, pk);
     }
     Vec3 nv[3] = {Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
-    has_normals[i] = mesh->normals.empty() ? 0 : 1;
-    if (has_normals[i]) {
+    g.has_normals[i] = mesh->normals.empty() ? 0 : 1;
+    if (g.has_normals[i]) {
       for (int k = 0; k < 3; ++k) nv[k] = mesh->normals[v[k]];
       if (!instance->identity) {
         for (Vec3& nk : nv) nk = instance->normal_from_object * nk;
       }
     }
-    flips[i] = instance->flips_winding ? 1 : 0;
-    double_sided[i] = mesh_double_sided;
+    g.flips[i] = instance->flips_winding ? 1 : 0;
+    g.double_sided[i] = mesh_double_sided;
     const Vec3 bi(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y);
     for (int k = 0; k < 3; ++k) {
       for (int c = 0; c < 3; ++c) {
@@ -130,7 +151,7 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
         n[k][c][i] = nv[k][c];
       }
       b[k][i] = bi[k];
-      dir[k][i] = ray_direction[i][k];
+      g.dir[k][i] = ray_direction[i][k];
     }
     for (int set = 0; set < 2; ++set) {
       const Vec2 uv = interpolate_uv(mesh->uvs[set], v, bi);
@@ -140,7 +161,103 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
     out.instance[i] = looked_up, out.mesh[i] = instance->mesh, out.primitive[i] = primitive[i];
     out.material[i] = mesh->material, out.object[i] = instance->object;
   }
+}
 
+#if PHONGRT_AVX512_KERNELS
+PHONGRT_TARGET_AVX512 inline __m512i broadcast(uint32_t x) { return _mm512_set1_epi32(static_cast<int>(x)); }
+
+// The lanes of `on` from `ids`, zeros elsewhere.
+PHONGRT_TARGET_AVX512 inline void store_lanes(__mmask16 on, uint32_t* to, __m512i ids) {
+  _mm512_storeu_si512(to, _mm512_maskz_mov_epi32(on, ids));
+}
+
+// gather_lanes() for a packet whose active lanes all hit one untransformed instance (packets mostly do), with
+// AVX-512 gathers: the same values in the same places. Returns false, writing nothing, for any other packet.
+PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int lanes, const int32_t* active,
+                                                      const uint32_t* instance_index, const uint32_t* primitive,
+                                                      const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
+                                                      GatheredLanes& g) {
+  uint32_t shared = kNoId;
+  __mmask16 on = 0;
+  for (int i = 0; i < lanes; ++i) {
+    if (!active[i]) continue;
+    if (shared == kNoId) shared = instance_index[i];
+    if (instance_index[i] != shared) return false;
+    on = static_cast<__mmask16>(on | (1u << i));
+  }
+  if (on == 0) return false;
+  const Instance& instance = scene.instances[shared];
+  const Mesh& mesh = scene.meshes[instance.mesh];
+  // Gathers address by 32-bit signed element offsets.
+  constexpr size_t kMaxOffset = size_t(1) << 31;
+  if (!instance.identity || mesh.indices.size() >= kMaxOffset || 3 * mesh.positions.size() >= kMaxOffset ||
+      3 * mesh.normals.size() >= kMaxOffset || 2 * mesh.uvs[0].size() >= kMaxOffset ||
+      2 * mesh.uvs[1].size() >= kMaxOffset) {
+    return false;
+  }
+  const __m512i row = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(on, primitive), broadcast(3));
+  __m512i vertex[3];  // the triangle's vertex indices
+  for (int k = 0; k < 3; ++k) {
+    vertex[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), on, _mm512_add_epi32(row, broadcast(k)),
+                                            mesh.indices.data(), 4);
+  }
+  const bool has_normals = !mesh.normals.empty();
+  for (int k = 0; k < 3; ++k) {
+    const __m512i v3 = _mm512_mullo_epi32(vertex[k], broadcast(3));
+    for (int c = 0; c < 3; ++c) {
+      const __m512i at = _mm512_add_epi32(v3, broadcast(c));
+      const __m512 unit = _mm512_set1_ps(k > 0 && c == k - 1 ? 1.0f : 0.0f);
+      _mm512_storeu_ps(out.vertex_position[k][c], _mm512_mask_i32gather_ps(unit, on, at, mesh.positions.data(), 4));
+      _mm512_storeu_ps(out.vertex_normal[k][c],
+                       has_normals ? _mm512_mask_i32gather_ps(_mm512_setzero_ps(), on, at, mesh.normals.data(), 4)
+                                   : _mm512_setzero_ps());
+    }
+  }
+  for (int i = 0; i < kMaxLanes; ++i) {
+    const bool lane_on = (on >> i) & 1;
+    const Vec3 bi = lane_on ? Vec3(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y) : Vec3(1.0f, 0.0f, 0.0f);
+    const Vec3 d = lane_on ? ray_direction[i] : Vec3(0.0f, 0.0f, -1.0f);
+    for (int k = 0; k < 3; ++k) out.barycentric[k][i] = bi[k], g.dir[k][i] = d[k];
+  }
+  for (int set = 0; set < 2; ++set) {
+    for (int c = 0; c < 2; ++c) {
+      __m512 uv = _mm512_setzero_ps();
+      if (!mesh.uvs[set].empty()) {  // interpolate_uv: b0·uv0 + b1·uv1 + b2·uv2, summed left to right
+        for (int k = 0; k < 3; ++k) {
+          const __m512i at = _mm512_add_epi32(_mm512_add_epi32(vertex[k], vertex[k]), broadcast(c));
+          const __m512 term = _mm512_mul_ps(_mm512_loadu_ps(out.barycentric[k]),
+                                            _mm512_mask_i32gather_ps(_mm512_setzero_ps(), on, at,
+                                                                     mesh.uvs[set].data(), 4));
+          uv = k == 0 ? term : _mm512_add_ps(uv, term);
+        }
+      }
+      _mm512_storeu_ps(out.uv[set][c], _mm512_maskz_mov_ps(on, uv));
+    }
+  }
+  store_lanes(on, out.instance, broadcast(shared));
+  store_lanes(on, out.mesh, broadcast(instance.mesh));
+  store_lanes(on, out.primitive, _mm512_maskz_loadu_epi32(on, primitive));
+  store_lanes(on, out.material, broadcast(mesh.material));
+  store_lanes(on, out.object, broadcast(instance.object));
+  store_lanes(on, reinterpret_cast<uint32_t*>(g.has_normals), broadcast(has_normals ? 1 : 0));
+  store_lanes(on, reinterpret_cast<uint32_t*>(g.flips), broadcast(instance.flips_winding ? 1 : 0));
+  store_lanes(on, reinterpret_cast<uint32_t*>(g.double_sided), broadcast(scene.materials[mesh.material].double_sided ? 1 : 0));
+  return true;
+}
+#endif
+
+// From the gathered vertices to the records: position, face normal, shading normal and the side seen, lane-parallel.
+template <Isa isa>
+[[gnu::always_inline]] inline void finish_lanes(SurfaceLanes& out, const GatheredLanes& g) {
+  const auto normalize = [](float* x, float* y, float* z, const float* fx, const float* fy, const float* fz) {
+#if PHONGRT_AVX512_KERNELS
+    if constexpr (isa == Isa::avx512) return safe_normalize_lanes_avx512(x, y, z, fx, fy, fz);
+#endif
+    safe_normalize_lanes(x, y, z, fx, fy, fz);
+  };
+  float (&p)[3][3][kMaxLanes] = out.vertex_position;
+  float (&n)[3][3][kMaxLanes] = out.vertex_normal;
+  const float (&b)[3][kMaxLanes] = out.barycentric;
   // Position (interpolated, not t along the ray: it lies on the triangle) and the face normal from the
   // counter-clockwise winding; a mirroring transform reverses the winding.
   float (&pos)[3][kMaxLanes] = out.position;
@@ -150,28 +267,28 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
     for (int c = 0; c < 3; ++c) pos[c][i] = b[0][i] * p[0][c][i] + b[1][i] * p[1][c][i] + b[2][i] * p[2][c][i];
     const float e1x = p[1][0][i] - p[0][0][i], e1y = p[1][1][i] - p[0][1][i], e1z = p[1][2][i] - p[0][2][i];
     const float e2x = p[2][0][i] - p[0][0][i], e2y = p[2][1][i] - p[0][1][i], e2z = p[2][2][i] - p[0][2][i];
-    const float sign = flips[i] ? -1.0f : 1.0f;  // negation by a sign multiply: exact
+    const float sign = g.flips[i] ? -1.0f : 1.0f;  // negation by a sign multiply: exact
     ng[0][i] = sign * (e1y * e2z - e2y * e1z);  // glm::cross's formula
     ng[1][i] = sign * (e1z * e2x - e2z * e1x);
     ng[2][i] = sign * (e1x * e2y - e2x * e1y);
     up[0][i] = 0.0f, up[1][i] = 1.0f, up[2][i] = 0.0f;
   }
-  safe_normalize_lanes(ng[0], ng[1], ng[2], up[0], up[1], up[2]);
+  normalize(ng[0], ng[1], ng[2], up[0], up[1], up[2]);
 
   // Shading normal: each vertex normal renormalised (face normal where unusable or absent), blended, renormalised.
   float (&shading)[3][kMaxLanes] = out.shading_normal;
-  for (int k = 0; k < 3; ++k) safe_normalize_lanes(n[k][0], n[k][1], n[k][2], ng[0], ng[1], ng[2]);
+  for (int k = 0; k < 3; ++k) normalize(n[k][0], n[k][1], n[k][2], ng[0], ng[1], ng[2]);
   for (int i = 0; i < kMaxLanes; ++i) {
     for (int c = 0; c < 3; ++c) {
       shading[c][i] = b[0][i] * n[0][c][i] + b[1][i] * n[1][c][i] + b[2][i] * n[2][c][i];
     }
   }
-  safe_normalize_lanes(shading[0], shading[1], shading[2], ng[0], ng[1], ng[2]);
+  normalize(shading[0], shading[1], shading[2], ng[0], ng[1], ng[2]);
 #pragma omp simd
   for (int i = 0; i < kMaxLanes; ++i) {
     for (int c = 0; c < 3; ++c) {
       const float face = ng[c][i];
-      const bool own = has_normals[i] != 0;
+      const bool own = g.has_normals[i] != 0;
       shading[c][i] = own ? shading[c][i] : face;
       for (int k = 0; k < 3; ++k) n[k][c][i] = own ? n[k][c][i] : face;
     }
@@ -180,8 +297,8 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
   // Which side the viewer sees; double-sided materials turn every normal towards the viewer (a sign multiply:
   // exact).
   for (int i = 0; i < kMaxLanes; ++i) {
-    const int32_t back_face = ng[0][i] * dir[0][i] + ng[1][i] * dir[1][i] + ng[2][i] * dir[2][i] > 0.0f;  // glm::dot
-    const int32_t flip = back_face & double_sided[i];
+    const int32_t back_face = ng[0][i] * g.dir[0][i] + ng[1][i] * g.dir[1][i] + ng[2][i] * g.dir[2][i] > 0.0f;  // glm::dot
+    const int32_t flip = back_face & g.double_sided[i];
     const float sign = flip ? -1.0f : 1.0f;
     out.back_face[i] = back_face & (1 - flip);
     out.flipped[i] = flip;
@@ -191,6 +308,45 @@ void make_surface_points(const Scene& scene, int lanes, const int32_t* active, c
       for (int k = 0; k < 3; ++k) n[k][c][i] *= sign;
     }
   }
+}
+
+void make_surface_points_baseline(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
+                                  const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction,
+                                  SurfaceLanes& out) {
+  GatheredLanes g;
+  gather_lanes(scene, lanes, active, instance, primitive, bary, ray_direction, out, g);
+  finish_lanes<Isa::baseline>(out, g);
+}
+
+#if PHONGRT_AVX512_KERNELS
+PHONGRT_TARGET_AVX512 void make_surface_points_avx512(const Scene& scene, int lanes, const int32_t* active,
+                                                      const uint32_t* instance, const uint32_t* primitive,
+                                                      const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out) {
+  GatheredLanes g;
+  if (!gather_one_instance_avx512(scene, lanes, active, instance, primitive, bary, ray_direction, out, g)) {
+    gather_lanes(scene, lanes, active, instance, primitive, bary, ray_direction, out, g);
+  }
+  finish_lanes<Isa::avx512>(out, g);
+}
+#endif
+
+}  // namespace
+
+void make_surface_points(Isa isa, const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
+                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out) {
+  lanes = std::clamp(lanes, 0, kMaxLanes);  // the lane arrays' size
+#if PHONGRT_AVX512_KERNELS
+  if (isa == Isa::avx512 && isa_supported(Isa::avx512)) {
+    return make_surface_points_avx512(scene, lanes, active, instance, primitive, bary, ray_direction, out);
+  }
+#endif
+  (void)isa;
+  make_surface_points_baseline(scene, lanes, active, instance, primitive, bary, ray_direction, out);
+}
+
+void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
+                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out) {
+  make_surface_points(best_isa(), scene, lanes, active, instance, primitive, bary, ray_direction, out);
 }
 
 void make_surface_point(const Scene& scene, uint32_t instance, uint32_t primitive, Vec2 bary, Vec3 ray_direction,

@@ -5,6 +5,7 @@
 #include "test_util.h"
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <cstring>
 #include <gtest/gtest.h>
 
 namespace phongrt {
@@ -174,6 +175,55 @@ TEST(Surface, EveryLaneOfAPacketIsTheRecordOfItsHitAlone) {
     flipped += alone.flipped ? 1 : 0;
   }
   EXPECT_GT(flipped, 0);  // some lanes saw the double-sided box from behind
+}
+
+TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
+  // make_surface_points' AVX-512 form gathers a packet on one untransformed instance with vector gathers and
+  // falls back to the lane-by-lane gather otherwise; its records must be the baseline's, bit for bit, in every
+  // lane (inactive ones included): packets on one sphere with normals and both uv sets, on a mesh without
+  // normals, on a double-sided plane seen from both sides, of 8 lanes, and across instances (the fallback).
+  if (!isa_supported(Isa::avx512)) GTEST_SKIP() << "this CPU has no AVX-512";
+  Scene scene;
+  scene.materials.push_back(test::plain_material(Color(0.5f)));
+  scene.materials.push_back(test::plain_material(Color(0.2f), Color(0.4f), 16, true));
+  Mesh ball = make_uv_sphere(12, 8, 2.0f);
+  ball.uvs[1] = ball.uvs[0];
+  for (Vec2& uv : ball.uvs[1]) uv = Vec2(uv.y * 3.0f, 1.0f - uv.x);
+  add_mesh_object(scene, std::move(ball), Mat4(1.0f), "ball");
+  Mesh faceted = make_icosphere(1, 1.0f);
+  faceted.normals.clear();
+  add_mesh_object(scene, std::move(faceted), Mat4(1.0f), "faceted");
+  Mesh floor = make_plane(4.0f, 4.0f, 3);
+  floor.material = 1;
+  add_mesh_object(scene, std::move(floor), Mat4(1.0f), "floor");
+  add_mesh_object(scene, make_box(Vec3(1.0f)), glm::translate(Mat4(1.0f), Vec3(0.0f, 3.0f, 0.0f)), "box");
+  ASSERT_FALSE(scene.meshes[0].uvs[0].empty());
+  int compared = 0;
+  for (int lanes : {kMaxLanes, 8, 1}) {
+    for (uint32_t case_index = 0; case_index < 5; ++case_index) {
+      int32_t active[kMaxLanes];
+      uint32_t instance[kMaxLanes], primitive[kMaxLanes];
+      Vec2 bary[kMaxLanes];
+      Vec3 direction[kMaxLanes];
+      for (int i = 0; i < kMaxLanes; ++i) {
+        const uint32_t lane = static_cast<uint32_t>(i);
+        active[i] = (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;
+        instance[i] = case_index < 4 ? case_index : lane % 4;  // case 4 mixes the instances
+        const size_t triangles = scene.meshes[scene.instances[instance[i]].mesh].triangle_count();
+        primitive[i] = static_cast<uint32_t>((37u * lane + 11u * case_index) % triangles);
+        bary[i] = Vec2(0.05f * static_cast<float>(i % 9), 0.3f + 0.01f * static_cast<float>(i));
+        direction[i] = Vec3(0.2f * static_cast<float>(i % 3) - 0.2f, i % 2 ? -1.0f : 1.0f, 0.1f);
+      }
+      SurfaceLanes baseline, avx512;
+      std::memset(&baseline, 0xa5, sizeof baseline);  // unwritten bytes would differ
+      std::memset(&avx512, 0x5a, sizeof avx512);
+      make_surface_points(Isa::baseline, scene, lanes, active, instance, primitive, bary, direction, baseline);
+      make_surface_points(Isa::avx512, scene, lanes, active, instance, primitive, bary, direction, avx512);
+      EXPECT_EQ(std::memcmp(&baseline, &avx512, sizeof baseline), 0) << lanes << " lanes, case " << case_index;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 15);
 }
 
 }  // namespace

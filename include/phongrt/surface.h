@@ -4,6 +4,7 @@
 // as SurfaceLanes (structure of arrays); SurfacePoint is one record.
 #pragma once
 
+#include "phongrt/isa.h"
 #include "phongrt/scene.h"
 
 #include <cstdint>
@@ -55,6 +56,11 @@ struct SurfaceLanes {
 /// side is seen: double-sided materials turn their normals towards the viewer. The one implementation:
 /// make_surface_point is its one-lane case.
 void make_surface_points(const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
+                         const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out);
+
+/// make_surface_points() in the form `isa` (best_isa() above; the baseline where the CPU lacks `isa`): every form
+/// writes the same bits. For tests and side-by-side measurements.
+void make_surface_points(Isa isa, const Scene& scene, int lanes, const int32_t* active, const uint32_t* instance,
                          const uint32_t* primitive, const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out);
 
 /// The surface record of one hit, into `sp`.

@@ -1,0 +1,401 @@
+// shading_kernels.inc — the per-packet shading kernels. shading.cpp includes this file once per instruction set,
+// inside namespace PHONGRT_KERNELS (baseline_kernels, and avx512_kernels under a target pragma): the same source,
+// the same IEEE operations in the same order, in registers of 4 or 16 lanes. Lane loops are written branch-free
+// (selects, bitwise & and |) so that either form vectorises them.
+
+namespace phongrt {
+namespace {
+namespace PHONGRT_KERNELS {
+
+// Where the shading mode evaluates the reflection model, per lane, for the whole packet: at the hit with the
+// shading normal (phong), at the centroid with the face normal (flat), or at the three vertices with their
+// normals, blended by the barycentrics (gouraud). Normals, views and material terms are filled once; each
+// light only changes to_light. Lanes [0, lanes) are written; inactive ones with zeros, which reflect nothing.
+void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* lane_params,
+                         const Viewer& viewer, ShadingMode mode, EvaluationLanes& ev) {
+  const ReflectionParams none{Color(0.0f), Color(0.0f), 0.0f};
+  ev.points = mode == ShadingMode::gouraud ? 3 : 1;
+  const float largest = std::numeric_limits<float>::max();
+  const Vec3 eye = viewer.eye, away = -viewer.forward;  // away: the orthographic view, and to_viewer's fallback
+  const bool orthographic = viewer.orthographic;
+  for (int e = 0; e < ev.points; ++e) {
+    ReflectionLanes& in = ev.in[e];
+    // Where the mode evaluates, as arrays: flat shading's centroid is formed per lane below.
+    const float (*point)[kMaxLanes] = mode == ShadingMode::gouraud ? sp.vertex_position[e] : sp.position;
+    const float (*normal)[kMaxLanes] = mode == ShadingMode::gouraud ? sp.vertex_normal[e]
+                                       : mode == ShadingMode::flat  ? sp.geometric_normal
+                                                                    : sp.shading_normal;
+    const bool flat = mode == ShadingMode::flat, gouraud = mode == ShadingMode::gouraud;
+    const float* blend = sp.barycentric[e];
+    for (int lane = 0; lane < lanes; ++lane) {
+      const bool on = active[lane] != 0;
+      float p[3], n[3], d[3];
+      for (int c = 0; c < 3; ++c) {
+        const float centroid =
+            (sp.vertex_position[0][c][lane] + sp.vertex_position[1][c][lane] + sp.vertex_position[2][c][lane]) / 3.0f;
+        p[c] = on ? (flat ? centroid : point[c][lane]) : 0.0f;
+        n[c] = on ? normal[c][lane] : 0.0f;
+        d[c] = eye[c] - p[c];
+      }
+      // Gouraud: the unshadowed model at each vertex (its position, normal and view direction), blended.
+      ev.weight[e][lane] = on ? (gouraud ? blend[lane] : 1.0f) : 0.0f;
+      // Viewer::to_viewer: safe_normalize(eye − p, away), or away for an orthographic camera.
+      const float len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];  // glm::dot
+      const bool usable = (len2 > 1e-30f) & (len2 <= largest) & !orthographic;
+      const float scale = 1.0f / std::sqrt(len2);
+      for (int c = 0; c < 3; ++c) {
+        ev.position[e][lane][c] = p[c];
+        in.normal[c][lane] = n[c];
+        in.to_viewer[c][lane] = on ? (usable ? d[c] * scale : away[c]) : 0.0f;
+        in.to_light[c][lane] = 0.0f;
+      }
+    }
+    for (int lane = 0; lane < lanes; ++lane) set_material_lane(in, lane, active[lane] ? lane_params[lane] : none);
+  }
+}
+
+// Evaluation point e (of `points`) lit by `sample`: the model with the light's directions (written into `in`),
+// × its radiance, into the lanes' light; over gouraud's vertices blended as Color sums (0, then += weight · term
+// per vertex).
+template <int lanes>
+void light_point(int e, int points, LobeNormalization normalization, const LightSampleLanes& sample,
+                 const float* weight, ReflectionLanes& in, float (*diffuse)[kMaxLanes], float (*specular)[kMaxLanes]) {
+  for (int k = 0; k < 3; ++k) {
+    for (int lane = 0; lane < lanes; ++lane) in.to_light[k][lane] = sample.to_light[k][lane];
+  }
+  ReflectionLanesResult result;
+  reflect_light_lanes(lanes, normalization, in, result);
+  for (int k = 0; k < 3; ++k) {
+    for (int lane = 0; lane < lanes; ++lane) {
+      const float d = result.diffuse[k][lane] * sample.radiance[k][lane];
+      const float s = result.specular[k][lane] * sample.radiance[k][lane];
+      if (points == 1) {
+        diffuse[k][lane] = d, specular[k][lane] = s;
+      } else {
+        if (e == 0) diffuse[k][lane] = specular[k][lane] = 0.0f;
+        diffuse[k][lane] += weight[lane] * d;
+        specular[k][lane] += weight[lane] * s;
+      }
+    }
+  }
+}
+
+// One light's unshadowed contribution (sampled with u[lane]) for the active lanes of `lanes` (≤ kMaxLanes), into
+// `c` (inactive lanes hold zeros); `uniform` (optional) is the light's sample when it is the same from every
+// point (is_uniform).
+template <int lanes>
+void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationLanes& ev,
+                      LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
+                      ShadingMode mode, ContributionLanes& c) {
+  // The light as seen from each lane's point `p`, into `sample`: every lane is written, inactive ones with zeros
+  // (as sample_light_lanes writes them).
+  const auto sample_at = [&](const Vec3* p, LightSampleLanes& sample) {
+    if (!uniform) return sample_light_lanes(light, lanes, active, p, u, sample);
+    for (int lane = 0; lane < lanes; ++lane) {
+      const bool on = active[lane] != 0;
+      for (int k = 0; k < 3; ++k) {
+        sample.to_light[k][lane] = on ? uniform->to_light[k] : 0.0f;
+        sample.radiance[k][lane] = on ? uniform->radiance[k] : 0.0f;
+      }
+      sample.distance[lane] = on ? uniform->distance : 0.0f;
+    }
+  };
+  LightSampleLanes elsewhere;  // the light at a vertex or the centroid (gouraud, flat)
+  for (int e = 0; e < ev.points; ++e) {
+    LightSampleLanes& sample = mode == ShadingMode::phong ? c.at_hit : elsewhere;  // phong: at the hit itself
+    sample_at(ev.position[e], sample);
+    light_point<lanes>(e, ev.points, normalization, sample, ev.weight[e], ev.in[e], c.diffuse, c.specular);
+  }
+  if (mode != ShadingMode::phong) {  // the light as seen from the hit itself
+    Vec3 position[lanes];
+    for (int lane = 0; lane < lanes; ++lane) position[lane] = active[lane] ? sp.position_at(lane) : Vec3(0.0f);
+    sample_at(position, c.at_hit);
+  }
+  const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
+  for (int lane = 0; lane < lanes; ++lane) {
+    const float facing = normal[0][lane] * c.at_hit.to_light[0][lane] + normal[1][lane] * c.at_hit.to_light[1][lane] +
+                         normal[2][lane] * c.at_hit.to_light[2][lane];  // glm::dot
+    c.facing[lane] = (active[lane] != 0) & (facing > 0.0f);
+  }
+}
+
+void illuminate_kernel(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
+                const Viewer& viewer, ShadingMode mode, LightContribution& c) {
+  const int32_t active = -1;
+  SurfaceLanes one;
+  one.set(0, sp);
+  EvaluationLanes ev;
+  prepare_evaluations(1, &active, one, &params, viewer, mode, ev);
+  ContributionLanes lanes;
+  illuminate_lanes<1>(&active, one, ev, params.normalization, light, nullptr, &u, mode, lanes);
+  c = lanes.contribution(0);
+}
+
+void illuminate_packet_kernel(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params,
+                       const Light& light, const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
+  EvaluationLanes ev;
+  prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
+  // A directional light without a disc is sampled once (as shade_packet does: the sample ignores P and u).
+  LightSample uniform_sample;
+  const LightSample* uniform = nullptr;
+  if (is_uniform(light)) {
+    uniform_sample = sample_light(light, Vec3(0.0f), Vec2(0.5f));
+    uniform = &uniform_sample;
+  }
+  // All lanes share one normalisation in a packet (reflection_params copies the options').
+  ContributionLanes out;
+  illuminate_lanes<kMaxLanes>(active, sp, ev, params[0].normalization, light, uniform, u, mode, out);
+  for (int lane = 0; lane < kMaxLanes; ++lane) {
+    if (active[lane]) c[lane] = out.contribution(lane);
+  }
+}
+
+void prepare_lanes_kernel(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params, const Viewer& viewer,
+                   ShadingMode mode, PreparedPoint* points) {
+  EvaluationLanes ev;
+  prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
+  for (int e = 0; e < ev.points; ++e) {
+    for (int c = 0; c < 3; ++c) {
+      std::copy(ev.in[e].normal[c], ev.in[e].normal[c] + kMaxLanes, points[e].normal[c]);
+      std::copy(ev.in[e].to_viewer[c], ev.in[e].to_viewer[c] + kMaxLanes, points[e].to_viewer[c]);
+    }
+    std::copy(ev.weight[e], ev.weight[e] + kMaxLanes, points[e].weight);
+  }
+}
+
+void illuminate_prepared_kernel(int points, const PreparedPoint* prepared, LobeNormalization normalization,
+                         const LightSampleLanes& sample, ReflectionLanes& in, ReflectionLanesResult& out) {
+  for (int e = 0; e < points; ++e) {
+    const PreparedPoint& point = prepared[e];
+    // Rows of a fixed size, which the compiler copies inline (a copy of the whole arrays became memmove calls).
+    for (int c = 0; c < 3; ++c) {
+      std::memcpy(in.normal[c], point.normal[c], sizeof in.normal[c]);
+      std::memcpy(in.to_viewer[c], point.to_viewer[c], sizeof in.to_viewer[c]);
+    }
+    light_point<kMaxLanes>(e, points, normalization, sample, point.weight, in, out.diffuse, out.specular);
+  }
+}
+
+// Ambient occlusion: cosine-weighted rays about the shading normal, one packet query per AO sample; scales the
+// lanes' ambient terms (and colours) by the share of open rays.
+template <int W>
+void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
+                     uint64_t& shadow_rays) {
+  const ShadingOptions& options = context.options;
+  float open[W] = {};
+  for (int j = 0; j < options.ao_samples; ++j) {
+    RayPacket<W> rays;
+    LaneMask<W> traced;
+    for (int lane = 0; lane < W; ++lane) {
+      if (!batch.active.lanes[lane]) continue;
+      const SurfacePoint sp = batch.surface.point(lane);
+      const Vec3 n = mode_normal(sp, options.mode);
+      const Vec2 u = sobol_owen_2d(batch.sample_index[lane] * options.ao_samples + j,
+                                   pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane],
+                                                SampleDimension::ambient_occlusion, 0, context.seed));
+      const Vec3 dir = cosine_hemisphere(n, u);
+      if (glm::dot(dir, sp.geometric_normal) <= 0.0f) continue;  // below the true surface: occluded
+      Ray ray;
+      ray.origin = shadow_ray_origin(sp, dir);
+      ray.direction = dir;
+      ray.tfar = options.ao_distance;
+      rays.set_ray(lane, ray);
+      traced.lanes[lane] = -1;
+      ++shadow_rays;
+    }
+    if (traced.any()) context.accel->occluded(rays, traced);
+    for (int lane = 0; lane < W; ++lane) {
+      if (traced.lanes[lane] && !rays.occluded(lane)) open[lane] += 1.0f;
+    }
+  }
+  for (int lane = 0; lane < W; ++lane) {
+    if (!batch.active.lanes[lane]) continue;
+    const Color occluded_ambient = out.ambient[lane] * (open[lane] / static_cast<float>(options.ao_samples));
+    out.color[lane] += occluded_ambient - out.ambient[lane];
+    out.ambient[lane] = occluded_ambient;
+  }
+}
+
+// One light's results per lane, structure of arrays (LightResult's fields).
+template <int W>
+struct LightResultLanes {
+  float diffuse[3][W], specular[3][W], visibility[W];
+  uint32_t occluder[W];
+  float occluder_distance[W];
+};
+
+template <int W>
+void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
+                  uint64_t& shadow_rays) {
+  const Scene& scene = *context.scene;
+  const ShadingOptions& options = context.options;
+  const Color ambient_light = options.ambient_light.value_or(scene.ambient);
+  const int32_t* active = batch.active.lanes;
+  const SurfaceLanes& surface = batch.surface;
+
+  // Materials, once per lane: ambient and emission are unlit terms. A lane with the untextured material of
+  // the lane before copies that lane's values (the same function of the same inputs).
+  ReflectionParams params[W];
+  int previous = -1;  // last active lane
+  for (int lane = 0; lane < W; ++lane) {
+    if (!active[lane]) continue;
+    const uint32_t material_index = surface.material[lane];
+    const Material& material = scene.materials[material_index];
+    if (previous >= 0 && surface.material[previous] == material_index && is_uniform(material)) {
+      params[lane] = params[previous];
+      out.ambient[lane] = out.ambient[previous];
+      out.emission[lane] = out.emission[previous];
+      out.albedo[lane] = out.albedo[previous];
+      out.color[lane] = out.color[previous];
+      previous = lane;
+      continue;
+    }
+    previous = lane;
+    const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
+                        Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
+    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
+    reflection_params(material, sample, options, params[lane]);
+    out.ambient[lane] = ambient_reflection(sample.ka, ambient_light, options.normalization);
+    out.emission[lane] = sample.emission;
+    out.albedo[lane] = sample.albedo;
+    out.color[lane] = out.ambient[lane] + out.emission[lane];
+  }
+
+  if (options.ao_samples > 0) occlude_ambient(context, batch, out, shadow_rays);
+
+  // One light loop for every light type; one packet query per light and shadow sample.
+  EvaluationLanes evaluations;
+  float lifted[3][kMaxLanes], offset[kMaxLanes];  // where the lanes' shadow rays start (shadow_starts)
+  if (!scene.lights.empty()) {
+    prepare_evaluations(W, active, surface, params, context.viewer, options.mode, evaluations);
+    if (options.shadows) shadow_starts(surface, W, lifted, offset);
+  }
+  for (size_t l = 0; l < scene.lights.size(); ++l) {
+    const Light& light = scene.lights[l];
+    LightResultLanes<W> r;
+    for (int lane = 0; lane < W; ++lane) {
+      for (int k = 0; k < 3; ++k) r.diffuse[k][lane] = r.specular[k][lane] = 0.0f;
+      r.visibility[lane] = 0.0f;
+      r.occluder[lane] = kNoId;
+      r.occluder_distance[lane] = kInfinity;
+    }
+    if (light.enabled) {
+      const int samples = shadow_ray_count(light);
+      const bool trace = options.shadows && light.cast_shadows;
+      // A directional light without a disc is sampled once for the packet (the sample ignores P and u).
+      LightSample uniform_sample;
+      const LightSample* uniform = nullptr;
+      if (is_uniform(light)) {
+        uniform_sample = sample_light(light, Vec3(0.0f), Vec2(0.5f));
+        uniform = &uniform_sample;
+      }
+      const bool area = is_area_light(light);
+      Vec2 u[W];
+      for (int lane = 0; lane < W; ++lane) u[lane] = Vec2(0.5f);  // what shadow_sample_point gives a light without extent
+      for (int j = 0; j < samples; ++j) {
+        RayPacket<W> rays;
+        LaneMask<W> traced;
+        ContributionLanes c;
+        for (int lane = 0; area && lane < W; ++lane) {
+          if (!active[lane]) continue;
+          u[lane] = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
+                                        batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
+        }
+        illuminate_lanes<W>(active, surface, evaluations, options.normalization, light, uniform, u, options.mode, c);
+        if (trace) {
+          // Shadow rays from the lanes that face the light and gain from it (or whose visibility is asked for),
+          // every lane written: shadow_ray(position, shadow_ray_origin(lifted, offset, ng, to_light), at_hit).
+          uint32_t count = 0;
+          for (int lane = 0; lane < W; ++lane) {
+            const bool dark = (c.diffuse[0][lane] <= 0.0f) & (c.diffuse[1][lane] <= 0.0f) & (c.diffuse[2][lane] <= 0.0f) &
+                              (c.specular[0][lane] <= 0.0f) & (c.specular[1][lane] <= 0.0f) &
+                              (c.specular[2][lane] <= 0.0f);  // is_zero of both
+            const bool cast = (c.facing[lane] != 0) & (!dark | context.trace_every_light);
+            const float gx = surface.geometric_normal[0][lane], gy = surface.geometric_normal[1][lane],
+                        gz = surface.geometric_normal[2][lane];
+            const float lx = c.at_hit.to_light[0][lane], ly = c.at_hit.to_light[1][lane], lz = c.at_hit.to_light[2][lane];
+            const float side = gx * lx + gy * ly + gz * lz >= 0.0f ? 1.0f : -1.0f;  // glm::dot
+            const float lift = side * offset[lane];
+            const float ox = lifted[0][lane] + lift * gx, oy = lifted[1][lane] + lift * gy, oz = lifted[2][lane] + lift * gz;
+            const float distance = c.at_hit.distance[lane];
+            const bool finite = distance < kInfinity;  // unnormalised: t = 1 at the light's sample point
+            rays.org_x[lane] = ox, rays.org_y[lane] = oy, rays.org_z[lane] = oz;
+            rays.dir_x[lane] = finite ? surface.position[0][lane] + lx * distance - ox : lx;
+            rays.dir_y[lane] = finite ? surface.position[1][lane] + ly * distance - oy : ly;
+            rays.dir_z[lane] = finite ? surface.position[2][lane] + lz * distance - oz : lz;
+            rays.tnear[lane] = 0.0f;
+            rays.tfar[lane] = finite ? 1.0f - kShadowRayShortening : kInfinity;
+            rays.time[lane] = 0.0f;
+            rays.mask[lane] = 0xffffffffu;
+            rays.id[lane] = static_cast<uint32_t>(lane);
+            rays.flags[lane] = 0;
+            rays.geom_id[lane] = kNoId;
+            rays.inst_id[lane] = kNoId;
+            traced.lanes[lane] = cast ? -1 : 0;
+            count += cast ? 1u : 0u;
+          }
+          shadow_rays += count;
+          if (count > 0) {
+            if (context.find_occluders) {
+              context.accel->intersect(rays, traced);
+            } else {
+              context.accel->occluded(rays, traced);
+            }
+          }
+        }
+        // Facing away: the surface itself blocks the light. Traced: the ray decides.
+        for (int lane = 0; lane < W; ++lane) {
+          const bool facing = c.facing[lane] != 0;
+          const bool blocked = trace && traced.lanes[lane] && (context.find_occluders ? rays.hit(lane) : rays.occluded(lane));
+          const bool visible = facing & !blocked;
+          for (int k = 0; k < 3; ++k) {
+            r.diffuse[k][lane] += visible ? c.diffuse[k][lane] : 0.0f;
+            r.specular[k][lane] += visible ? c.specular[k][lane] : 0.0f;
+          }
+          r.visibility[lane] += visible ? 1.0f : 0.0f;
+          const bool self = (active[lane] != 0) & !facing;
+          r.occluder[lane] = self ? surface.object[lane] : r.occluder[lane];
+          r.occluder_distance[lane] = self ? 0.0f : r.occluder_distance[lane];
+        }
+        if (context.find_occluders) {
+          for (int lane = 0; lane < W; ++lane) {
+            if (!(trace && traced.lanes[lane] && rays.hit(lane))) continue;
+            const float distance = rays.tfar[lane] * glm::length(rays.direction(lane));
+            if (distance < r.occluder_distance[lane]) {
+              r.occluder_distance[lane] = distance;
+              const uint32_t instance = context.accel->instance_of(rays.geom_id[lane], rays.inst_id[lane]);
+              r.occluder[lane] = instance < scene.instances.size() ? scene.instances[instance].object : kNoId;
+            }
+          }
+        }
+      }
+      if (samples > 1) {  // × 1 is exact: skipped
+        const float weight = 1.0f / static_cast<float>(samples);
+        for (int lane = 0; lane < W; ++lane) {
+          for (int k = 0; k < 3; ++k) r.diffuse[k][lane] *= weight, r.specular[k][lane] *= weight;
+          r.visibility[lane] *= weight;
+        }
+      }
+      for (int lane = 0; lane < W; ++lane) {
+        const Color term(r.diffuse[0][lane] + r.specular[0][lane], r.diffuse[1][lane] + r.specular[1][lane],
+                         r.diffuse[2][lane] + r.specular[2][lane]);
+        if (active[lane]) out.color[lane] += term;
+      }
+    }
+    if (out.lights) {
+      for (int lane = 0; lane < W; ++lane) {
+        if (!active[lane]) continue;
+        LightResult& to = out.lights[l * W + lane];
+        to.diffuse = Color(r.diffuse[0][lane], r.diffuse[1][lane], r.diffuse[2][lane]);
+        to.specular = Color(r.specular[0][lane], r.specular[1][lane], r.specular[2][lane]);
+        to.visibility = r.visibility[lane];
+        to.occluder = r.occluder[lane];
+        to.occluder_distance = r.occluder_distance[lane];
+      }
+    }
+  }
+}
+
+}  // namespace PHONGRT_KERNELS
+}  // namespace
+}  // namespace phongrt
