@@ -17,13 +17,16 @@ int main(int argc, char** argv) {
   using namespace phongrt;
   CLI::App app{"phongrt instruction-count workload: two renders and one ceiling trace of a bench scene"};
   std::string scene_spec = "hall:300k";
-  int width = 480, height = 270, packet_width = 16;
+  int width = 480, height = 270, packet_width = 16, renders = 2;
   bool shadows = true;
   app.add_option("--scene", scene_spec, "KIND:COUNT (terrain, spheres, hall)")->capture_default_str();
   app.add_option("--width", width)->capture_default_str()->check(CLI::Range(1, 8192));
   app.add_option("--height", height)->capture_default_str()->check(CLI::Range(1, 8192));
   app.add_option("--packet-width", packet_width, "8 or 16")->capture_default_str()->check(CLI::IsMember({8, 16}));
   app.add_flag("!--no-shadows", shadows, "Camera rays only");
+  app.add_option("--renders", renders, "Renders (count_work.sh divides by 2; more dilute the set-up in a profile)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   CLI11_PARSE(app, argc, argv);
   try {
     const Scene scene = bench::make_bench_scene(scene_spec, "--scene");
@@ -35,7 +38,7 @@ int main(int argc, char** argv) {
     options.packet_width = packet_width;
     options.shading.shadows = shadows;
     Film film;
-    for (int i = 0; i < 2; ++i) render(scene, accel, scene.cameras[0], options, film);
+    for (int i = 0; i < renders; ++i) render(scene, accel, scene.cameras[0], options, film);
     bench::CeilingOptions ceiling_options;
     ceiling_options.width = width;
     ceiling_options.height = height;
@@ -44,7 +47,7 @@ int main(int argc, char** argv) {
     ceiling_options.shadows = shadows;
     const bench::CeilingScene ceiling(scene, ceiling_options);
     const bench::CeilingResult traced = ceiling.trace(scene, scene.cameras[0], ceiling_options);
-    fmt::print("{} {}x{}: 2 renders, 1 ceiling trace ({} rays)\n", scene_spec, width, height,
+    fmt::print("{} {}x{}: {} renders, 1 ceiling trace ({} rays)\n", scene_spec, width, height, renders,
                traced.primary_rays + traced.shadow_rays);
   } catch (const std::exception& e) {
     fmt::print(stderr, "count_work: {}\n", e.what());

@@ -1,10 +1,11 @@
-// render.cpp — the render loop: tiles over TBB; in each tile, blocks of W pixels traced as one packet per
-// pixel sample; hits become SurfaceLanes, are shaded by shade_packet, and accumulate into the Film.
+// render.cpp — the render loop: tiles over TBB, each rendered by the tile kernel (render_kernels.inc) in the
+// instruction set best_isa() names.
 #include "phongrt/render.h"
 
 #include "phongrt/error.h"
 #include "phongrt/sampling.h"
 #include "huge_pages.h"
+#include "isa_target.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -70,176 +71,22 @@ void fill_prefix(std::vector<T>& v, size_t n, T value) {
   if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
 }
 
-template <int W>
-void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
-  const RenderOptions& options = job.options;
-  const Scene& scene = job.scene;
-  Film& film = *job.film;
-  const AovSet aovs = film.aovs;
-  const bool per_light = aovs.any_per_light();
-  // Data AOVs come from one sample per pixel; without them, no sample needs its distance to the centre.
-  const bool data_aovs = aovs.has(Aov::normal) || aovs.has(Aov::position) || aovs.has(Aov::depth) ||
-                         aovs.has(Aov::object_id) || aovs.has(Aov::primitive_id) || aovs.has(Aov::material_id);
-  const size_t lights = scene.lights.size();
-  const int tile_w = x1 - x0;
-  const size_t tile_pixels = static_cast<size_t>(tile_w) * (y1 - y0);
-  const size_t tile_stride = scratch.centre_distance.size();  // layer size of per-light tile buffers
-  const int spp = options.spp;
-  constexpr int BW = 4, BH = W / 4;  // a packet covers a 4×4 (or 4×2) block of pixels
-
-  // Clear the tile's sums.
-  fill_prefix(scratch.beauty, tile_pixels, Vec4(0.0f));
-  fill_prefix(scratch.ambient, tile_pixels, Color(0.0f));
-  fill_prefix(scratch.emission, tile_pixels, Color(0.0f));
-  fill_prefix(scratch.albedo, tile_pixels, Color(0.0f));
-  fill_prefix(scratch.light_diffuse, tile_stride * lights, Color(0.0f));
-  fill_prefix(scratch.light_specular, tile_stride * lights, Color(0.0f));
-  fill_prefix(scratch.light_visibility, tile_stride * lights, 0.0f);
-  fill_prefix(scratch.light_occluder, tile_stride * lights, kNoId);
-  fill_prefix(scratch.occluder_distance, tile_stride * lights, kInfinity);
-  fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
-
-  RayPacket<W> packet;
-  ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
-  ShadedBatch<W> shaded;
-  shaded.lights = per_light ? scratch.light_results.data() : nullptr;
-
-  for (int by = y0; by < y1; by += BH) {
-    for (int bx = x0; bx < x1; bx += BW) {
-      for (int s = 0; s < spp; ++s) {
-        // Camera rays for the block's pixels.
-        LaneMask<W> active;
-        Vec2 offset[W];
-        for (int lane = 0; lane < W; ++lane) {
-          const int px = bx + lane % BW, py = by + lane / BW;
-          batch.pixel_x[lane] = static_cast<uint32_t>(px);
-          batch.pixel_y[lane] = static_cast<uint32_t>(py);
-          batch.sample_index[lane] = static_cast<uint32_t>(s);
-          if (px >= x1 || py >= y1) continue;
-          offset[lane] = pixel_sample_offset(options, px, py, s);
-          packet.set_ray(lane, generate_ray(job.camera, Vec2(static_cast<float>(px), static_cast<float>(py)) + offset[lane]));
-          active.lanes[lane] = -1;
-        }
-
-        // What each sample sees: traced now, or given.
-        PrimaryHit hit[W];
-        if (job.hits) {
-          for (int lane = 0; lane < W; ++lane) {
-            if (active.lanes[lane]) hit[lane] = job.hits->at(batch.pixel_x[lane], batch.pixel_y[lane], s);
-          }
-        } else {
-          job.accel->intersect(packet, active, true);
-          uint32_t instance[W];
-          job.accel->instances_of(packet, active, instance);
-          for (int lane = 0; lane < W; ++lane) {
-            if (!active.lanes[lane]) continue;
-            ++scratch.primary_rays;
-            if (instance[lane] == kNoId) continue;
-            hit[lane] = {instance[lane], packet.prim_id[lane], packet.u[lane], packet.v[lane], packet.tfar[lane]};
-          }
-        }
-        const auto sample_index = [&](int lane) {
-          return (static_cast<size_t>(batch.pixel_y[lane]) * options.width + batch.pixel_x[lane]) * spp + s;
-        };
-
-        // Hits become surface records, exactly once each (or come cached).
-        for (int lane = 0; lane < W; ++lane) {
-          batch.active.lanes[lane] = active.lanes[lane] && hit[lane].instance != kNoId ? -1 : 0;
-        }
-        if (job.hits && !job.hits->surfaces.empty()) {
-          for (int lane = 0; lane < W; ++lane) {
-            if (batch.active.lanes[lane]) batch.surface.set(lane, job.hits->surfaces[sample_index(lane)]);
-          }
-        } else {
-          uint32_t instance[W], primitive[W];
-          Vec2 bary[W];
-          Vec3 direction[W];
-          for (int lane = 0; lane < W; ++lane) {
-            instance[lane] = hit[lane].instance, primitive[lane] = hit[lane].primitive;
-            bary[lane] = Vec2(hit[lane].u, hit[lane].v);
-            direction[lane] = packet.direction(lane);
-          }
-          make_surface_points(scene, W, batch.active.lanes, instance, primitive, bary, direction, batch.surface);
-        }
-        if (job.record) {
-          for (int lane = 0; lane < W; ++lane) {
-            if (!active.lanes[lane]) continue;
-            job.record->hits[sample_index(lane)] = hit[lane];
-            if (batch.active.lanes[lane] && !job.record->surfaces.empty()) {
-              job.record->surfaces[sample_index(lane)] = batch.surface.point(lane);
-            }
-          }
-          continue;
-        }
-        shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
-
-        // Add the samples to the tile's sums.
-        for (int lane = 0; lane < W; ++lane) {
-          if (!active.lanes[lane]) continue;
-          const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
-          const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
-          const bool covered = batch.active.lanes[lane] != 0;
-          scratch.beauty[tp] += covered ? Vec4(shaded.color[lane], 1.0f) : Vec4(job.background, 0.0f);
-          if (covered) {
-            if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient[lane];
-            if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission[lane];
-            if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo[lane];
-            for (size_t l = 0; per_light && l < lights; ++l) {
-              const LightResult& r = shaded.lights[l * W + lane];
-              const size_t lp = l * tile_stride + tp;
-              if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
-              if (!scratch.light_specular.empty()) scratch.light_specular[lp] += r.specular;
-              if (!scratch.light_visibility.empty()) scratch.light_visibility[lp] += r.visibility;
-              if (!scratch.light_occluder.empty() && r.occluder != kNoId && r.occluder_distance < scratch.occluder_distance[lp]) {
-                scratch.occluder_distance[lp] = r.occluder_distance;
-                scratch.light_occluder[lp] = r.occluder;
-              }
-            }
-          }
-          // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
-          if (!data_aovs) continue;
-          const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
-          if (d < scratch.centre_distance[tp]) {
-            scratch.centre_distance[tp] = d;
-            const size_t p = film.index(px, py);
-            const SurfaceLanes& sp = batch.surface;
-            if (aovs.has(Aov::normal)) film.normal[p] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
-            if (aovs.has(Aov::position)) film.position[p] = covered ? sp.position_at(lane) : Vec3(0.0f);
-            // Camera rays have camera-space z = −1, so the hit distance t is the depth along −Z.
-            if (aovs.has(Aov::depth)) film.depth[p] = covered ? hit[lane].t : std::numeric_limits<float>::infinity();
-            if (aovs.has(Aov::object_id)) film.object_id[p] = covered ? sp.object[lane] : kNoId;
-            if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
-            if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
-          }
-        }
-      }
-    }
-  }
-
-  if (job.record) return;
-
-  // Sums → averages, into the film.
-  const float weight = 1.0f / static_cast<float>(spp);
-  const size_t pixels = film.pixel_count();
-  for (int y = y0; y < y1; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      const size_t p = film.index(x, y), tp = static_cast<size_t>(y - y0) * tile_w + (x - x0);
-      film.beauty[p] = scratch.beauty[tp] * weight;
-      if (aovs.has(Aov::ambient)) film.ambient[p] = scratch.ambient[tp] * weight;
-      if (aovs.has(Aov::emission)) film.emission[p] = scratch.emission[tp] * weight;
-      if (aovs.has(Aov::albedo)) film.albedo[p] = scratch.albedo[tp] * weight;
-      for (size_t l = 0; per_light && l < lights; ++l) {
-        const size_t lp = l * pixels + p, ltp = l * tile_stride + tp;
-        if (aovs.has(Aov::light_diffuse)) film.light_diffuse[lp] = scratch.light_diffuse[ltp] * weight;
-        if (aovs.has(Aov::light_specular)) film.light_specular[lp] = scratch.light_specular[ltp] * weight;
-        if (aovs.has(Aov::light_visibility)) film.light_visibility[lp] = scratch.light_visibility[ltp] * weight;
-        if (aovs.has(Aov::light_occluder)) film.light_occluder[lp] = scratch.light_occluder[ltp];
-      }
-    }
-  }
-}
-
 }  // namespace
+}  // namespace phongrt
+
+// The tile kernel, once per instruction set (isa_target.h).
+#define PHONGRT_KERNELS baseline_kernels
+#include "render_kernels.inc"
+#undef PHONGRT_KERNELS
+#if PHONGRT_AVX512_KERNELS
+PHONGRT_BEGIN_AVX512
+#define PHONGRT_KERNELS avx512_kernels
+#include "render_kernels.inc"
+#undef PHONGRT_KERNELS
+PHONGRT_END_AVX512
+#endif
+
+namespace phongrt {
 
 Vec2 pixel_sample_offset(const RenderOptions& options, uint32_t x, uint32_t y, uint32_t s) {
   if (options.spp == 1) return Vec2(0.5f);
@@ -281,6 +128,16 @@ void validate_render_options(const RenderOptions& options) {
 
 namespace {
 
+// The tile kernel in the form `isa` names.
+template <int W>
+void render_tile(Isa isa, const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+#if PHONGRT_AVX512_KERNELS
+  if (isa == Isa::avx512) return avx512_kernels::render_tile<W>(job, x0, y0, x1, y1, scratch);
+#endif
+  (void)isa;
+  baseline_kernels::render_tile<W>(job, x0, y0, x1, y1, scratch);
+}
+
 // The one driver behind render(), render_hits() and trace_primary_hits(): tiles over TBB.
 void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, const RenderOptions& options,
                const PrimaryHits* hits, PrimaryHits* record, Film* film, RenderStats* stats) {
@@ -311,6 +168,7 @@ void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, con
   job.shading.find_occluders = options.aovs.has(Aov::light_occluder);
 
   const int width = options.packet_width ? options.packet_width : Accel::native_packet_width();
+  const Isa isa = best_isa();
   const int tile = options.tile_size;
   const int tiles_x = (options.width + tile - 1) / tile, tiles_y = (options.height + tile - 1) / tile;
   const size_t tiles_total = static_cast<size_t>(tiles_x) * tiles_y;
@@ -340,9 +198,9 @@ void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, con
     const int x1 = std::min(x0 + tile, options.width), y1 = std::min(y0 + tile, options.height);
     Scratch& s = scratch.local();
     if (width == 16) {
-      render_tile<16>(job, x0, y0, x1, y1, s);
+      render_tile<16>(isa, job, x0, y0, x1, y1, s);
     } else {
-      render_tile<8>(job, x0, y0, x1, y1, s);
+      render_tile<8>(isa, job, x0, y0, x1, y1, s);
     }
     if (options.tile_state) std::atomic_ref<uint8_t>((*options.tile_state)[t]).store(1, std::memory_order_release);
     const size_t done = tiles_done.fetch_add(1) + 1;

@@ -1,0 +1,279 @@
+// render_kernels.inc — the render loop's tile kernel. render.cpp includes this file once per instruction set,
+// inside namespace PHONGRT_KERNELS (baseline_kernels, and avx512_kernels under a target pragma): the same source,
+// the same IEEE operations. In each tile, blocks of W pixels are traced as one packet per pixel sample; hits become
+// SurfaceLanes, are shaded by shade_packet, and accumulate into the tile's sums, then the film.
+
+namespace phongrt {
+namespace {
+namespace PHONGRT_KERNELS {
+
+// One packet's camera samples and what they hit: what tracing hands to shading.
+template <int W>
+struct TracedPacket {
+  int s = 0;  // the pixel sample
+  LaneMask<W> active;  // lanes inside the tile
+  uint32_t pixel_x[W], pixel_y[W];
+  Vec2 offset[W];  // of the sample in its pixel
+  uint32_t instance[W], primitive[W];  // instance kNoId: a miss
+  Vec2 bary[W];
+  float depth[W];
+  Vec3 ray_direction[W];
+};
+
+const Mesh& mesh_of(const Scene& scene, uint32_t instance) { return scene.meshes[scene.instances[instance].mesh]; }
+
+// Prefetches the vertex data of a traced packet's hits (their index rows were prefetched when it was traced).
+template <int W>
+void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
+  for (int lane = 0; lane < W; ++lane) {
+    if (t.instance[lane] == kNoId) continue;
+    const Mesh& mesh = mesh_of(scene, t.instance[lane]);
+    const uint32_t* row = &mesh.indices[3 * static_cast<size_t>(t.primitive[lane])];
+    for (int k = 0; k < 3; ++k) {
+      __builtin_prefetch(&mesh.positions[row[k]]);
+      if (!mesh.normals.empty()) __builtin_prefetch(&mesh.normals[row[k]]);
+      if (!mesh.uvs[0].empty()) __builtin_prefetch(&mesh.uvs[0][row[k]]);
+    }
+  }
+}
+
+template <int W>
+void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+  const RenderOptions& options = job.options;
+  const Scene& scene = job.scene;
+  Film& film = *job.film;
+  const AovSet aovs = film.aovs;
+  const bool per_light = aovs.any_per_light();
+  // Data AOVs come from one sample per pixel; without them, no sample needs its distance to the centre.
+  const bool data_aovs = aovs.has(Aov::normal) || aovs.has(Aov::position) || aovs.has(Aov::depth) ||
+                         aovs.has(Aov::object_id) || aovs.has(Aov::primitive_id) || aovs.has(Aov::material_id);
+  const size_t lights = scene.lights.size();
+  // Layers besides the beauty that the samples add to or set.
+  const bool layers = data_aovs || per_light || aovs.has(Aov::ambient) || aovs.has(Aov::emission) || aovs.has(Aov::albedo);
+  const int tile_w = x1 - x0;
+  const size_t tile_pixels = static_cast<size_t>(tile_w) * (y1 - y0);
+  const size_t tile_stride = scratch.centre_distance.size();  // layer size of per-light tile buffers
+  const int spp = options.spp;
+  constexpr int BW = 4, BH = W / 4;  // a packet covers a 4×4 (or 4×2) block of pixels
+
+  // Clear the tile's sums.
+  fill_prefix(scratch.beauty, tile_pixels, Vec4(0.0f));
+  fill_prefix(scratch.ambient, tile_pixels, Color(0.0f));
+  fill_prefix(scratch.emission, tile_pixels, Color(0.0f));
+  fill_prefix(scratch.albedo, tile_pixels, Color(0.0f));
+  fill_prefix(scratch.light_diffuse, tile_stride * lights, Color(0.0f));
+  fill_prefix(scratch.light_specular, tile_stride * lights, Color(0.0f));
+  fill_prefix(scratch.light_visibility, tile_stride * lights, 0.0f);
+  fill_prefix(scratch.light_occluder, tile_stride * lights, kNoId);
+  fill_prefix(scratch.occluder_distance, tile_stride * lights, kInfinity);
+  fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
+
+  const CameraRays& cam = job.camera;
+  const bool perspective = cam.projection == Projection::perspective;
+  RayPacket<W> packet;
+  float origin[3][W], direction[3][W];  // the camera rays, by component
+  ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
+  ShadedBatch<W> shaded;
+  shaded.lights = per_light ? scratch.light_results.data() : nullptr;
+
+  // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample). Packet k + 2 is
+  // traced, and packet k + 1's vertex data prefetched, before packet k is shaded: the cache misses of the hit
+  // records (their index rows, then the vertices) are in flight while the core shades.
+  const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
+  const int packets = blocks_x * blocks_y * spp;
+  TracedPacket<W> ring[3];
+
+  // Packet k's camera rays, traced (or its hits given), into `t`.
+  const auto trace = [&](int k, TracedPacket<W>& t) {
+    const int s = k % spp, block = k / spp;
+    const int bx = x0 + (block % blocks_x) * BW, by = y0 + (block / blocks_x) * BH;
+    t.s = s;
+    // Camera rays for the block's pixels: generate_ray's operations, lane-parallel, every lane written (lanes
+    // outside the tile are inactive).
+    for (int lane = 0; lane < W; ++lane) {
+      const int px = bx + lane % BW, py = by + lane / BW;
+      t.pixel_x[lane] = static_cast<uint32_t>(px);
+      t.pixel_y[lane] = static_cast<uint32_t>(py);
+      t.active.lanes[lane] = px < x1 && py < y1 ? -1 : 0;
+      t.offset[lane] = Vec2(0.5f);  // pixel_sample_offset at one sample per pixel
+    }
+    for (int lane = 0; spp > 1 && lane < W; ++lane) {
+      if (t.active.lanes[lane]) t.offset[lane] = pixel_sample_offset(options, t.pixel_x[lane], t.pixel_y[lane], s);
+    }
+    if (job.hits) {  // what each sample sees is given. Misses and inactive lanes: instance kNoId.
+      for (int lane = 0; lane < W; ++lane) {
+        const PrimaryHit h = t.active.lanes[lane] ? job.hits->at(t.pixel_x[lane], t.pixel_y[lane], s) : PrimaryHit{};
+        t.instance[lane] = h.instance, t.primitive[lane] = h.primitive, t.bary[lane] = Vec2(h.u, h.v), t.depth[lane] = h.t;
+      }
+    }
+    // (Given hits still need the rays' directions: the side of the surface seen.)
+    for (int lane = 0; lane < W; ++lane) {
+      const float fx = static_cast<float>(bx + lane % BW) + t.offset[lane].x;
+      const float fy = static_cast<float>(by + lane / BW) + t.offset[lane].y;
+      const float xn = (2.0f * fx - cam.width) / cam.width;
+      const float yn = (cam.height - 2.0f * fy) / cam.height;
+      for (int c = 0; c < 3; ++c) {
+        const float across = xn * cam.right[c], upward = yn * cam.up[c];
+        origin[c][lane] = perspective ? cam.origin[c] : cam.origin[c] + across + upward;
+        direction[c][lane] = perspective ? cam.forward[c] + across + upward : cam.forward[c];
+      }
+      t.ray_direction[lane] = Vec3(direction[0][lane], direction[1][lane], direction[2][lane]);
+    }
+    if (job.hits) return;
+    for (int lane = 0; lane < W; ++lane) {
+      packet.org_x[lane] = origin[0][lane], packet.org_y[lane] = origin[1][lane], packet.org_z[lane] = origin[2][lane];
+      packet.dir_x[lane] = direction[0][lane], packet.dir_y[lane] = direction[1][lane];
+      packet.dir_z[lane] = direction[2][lane];
+      packet.tnear[lane] = cam.znear;
+      packet.tfar[lane] = cam.zfar;
+      packet.time[lane] = 0.0f;
+      packet.mask[lane] = 0xffffffffu;
+      packet.id[lane] = static_cast<uint32_t>(lane);
+      packet.flags[lane] = 0;
+      packet.geom_id[lane] = kNoId;
+      packet.inst_id[lane] = kNoId;
+    }
+    job.accel->intersect(packet, t.active, true);
+    job.accel->instances_of(packet, t.active, t.instance);
+    for (int lane = 0; lane < W; ++lane) {
+      t.primitive[lane] = packet.prim_id[lane];
+      t.bary[lane] = Vec2(packet.u[lane], packet.v[lane]);
+      t.depth[lane] = packet.tfar[lane];
+      scratch.primary_rays += t.active.lanes[lane] ? 1u : 0u;
+    }
+    for (int lane = 0; lane < W; ++lane) {
+      if (t.instance[lane] != kNoId) {
+        __builtin_prefetch(&mesh_of(scene, t.instance[lane]).indices[3 * static_cast<size_t>(t.primitive[lane])]);
+      }
+    }
+  };
+
+  if (packets > 0) trace(0, ring[0]);
+  if (packets > 1) trace(1, ring[1]);
+  for (int k = 0; k < packets; ++k) {
+    if (k + 2 < packets) trace(k + 2, ring[(k + 2) % 3]);
+    if (k + 1 < packets) prefetch_vertices(scene, ring[(k + 1) % 3]);
+    const TracedPacket<W>& t = ring[k % 3];
+    {
+      {
+        const int s = t.s;
+        const LaneMask<W>& active = t.active;
+        const Vec2* offset = t.offset;
+        const uint32_t* instance = t.instance;
+        const float* depth = t.depth;
+        for (int lane = 0; lane < W; ++lane) {
+          batch.pixel_x[lane] = t.pixel_x[lane];
+          batch.pixel_y[lane] = t.pixel_y[lane];
+          batch.sample_index[lane] = static_cast<uint32_t>(s);
+        }
+        const auto sample_index = [&](int lane) {
+          return (static_cast<size_t>(batch.pixel_y[lane]) * options.width + batch.pixel_x[lane]) * spp + s;
+        };
+
+        // Hits become surface records, exactly once each (or come cached).
+        for (int lane = 0; lane < W; ++lane) {
+          batch.active.lanes[lane] = active.lanes[lane] && instance[lane] != kNoId ? -1 : 0;
+        }
+        if (job.hits && !job.hits->surfaces.empty()) {
+          for (int lane = 0; lane < W; ++lane) {
+            if (batch.active.lanes[lane]) batch.surface.set(lane, job.hits->surfaces[sample_index(lane)]);
+          }
+        } else {
+          make_surface_points(scene, W, batch.active.lanes, instance, t.primitive, t.bary, t.ray_direction, batch.surface);
+        }
+        if (job.record) {
+          for (int lane = 0; lane < W; ++lane) {
+            if (!active.lanes[lane]) continue;
+            const bool covered = batch.active.lanes[lane] != 0;
+            job.record->hits[sample_index(lane)] =
+                covered ? PrimaryHit{instance[lane], t.primitive[lane], t.bary[lane].x, t.bary[lane].y, depth[lane]}
+                        : PrimaryHit{};
+            if (covered && !job.record->surfaces.empty()) {
+              job.record->surfaces[sample_index(lane)] = batch.surface.point(lane);
+            }
+          }
+          continue;
+        }
+        shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
+
+        // Add the samples to the tile's sums: the beauty, then (when asked for) the other layers.
+        for (int lane = 0; lane < W; ++lane) {
+          if (!active.lanes[lane]) continue;
+          const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
+                            (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
+          const bool covered = batch.active.lanes[lane] != 0;
+          scratch.beauty[tp] += covered ? Vec4(shaded.color[lane], 1.0f) : Vec4(job.background, 0.0f);
+        }
+        for (int lane = 0; layers && lane < W; ++lane) {
+          if (!active.lanes[lane]) continue;
+          const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
+          const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
+          const bool covered = batch.active.lanes[lane] != 0;
+          if (covered) {
+            if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient[lane];
+            if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission[lane];
+            if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo[lane];
+            for (size_t l = 0; per_light && l < lights; ++l) {
+              const LightResult& r = shaded.lights[l * W + lane];
+              const size_t lp = l * tile_stride + tp;
+              if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
+              if (!scratch.light_specular.empty()) scratch.light_specular[lp] += r.specular;
+              if (!scratch.light_visibility.empty()) scratch.light_visibility[lp] += r.visibility;
+              if (!scratch.light_occluder.empty() && r.occluder != kNoId && r.occluder_distance < scratch.occluder_distance[lp]) {
+                scratch.occluder_distance[lp] = r.occluder_distance;
+                scratch.light_occluder[lp] = r.occluder;
+              }
+            }
+          }
+          // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
+          if (!data_aovs) continue;
+          const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
+          if (d < scratch.centre_distance[tp]) {
+            scratch.centre_distance[tp] = d;
+            const size_t p = film.index(px, py);
+            const SurfaceLanes& sp = batch.surface;
+            if (aovs.has(Aov::normal)) film.normal[p] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
+            if (aovs.has(Aov::position)) film.position[p] = covered ? sp.position_at(lane) : Vec3(0.0f);
+            // Camera rays have camera-space z = −1, so the hit distance t is the depth along −Z.
+            if (aovs.has(Aov::depth)) film.depth[p] = covered ? depth[lane] : std::numeric_limits<float>::infinity();
+            if (aovs.has(Aov::object_id)) film.object_id[p] = covered ? sp.object[lane] : kNoId;
+            if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
+            if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
+          }
+        }
+      }
+    }
+  }
+
+  if (job.record) return;
+
+  // Sums → averages, into the film: row by row, layer by layer.
+  const float weight = 1.0f / static_cast<float>(spp);
+  const size_t pixels = film.pixel_count();
+  for (int y = y0; y < y1; ++y) {
+    const size_t row = film.index(x0, y), tile_row = static_cast<size_t>(y - y0) * tile_w;
+    const auto average = [&](auto& to, const auto& sums, size_t layer, size_t tile_layer) {
+      auto* out = to.data() + layer + row;
+      const auto* in = sums.data() + tile_layer + tile_row;
+      for (int x = 0; x < tile_w; ++x) out[x] = in[x] * weight;
+    };
+    average(film.beauty, scratch.beauty, 0, 0);
+    if (aovs.has(Aov::ambient)) average(film.ambient, scratch.ambient, 0, 0);
+    if (aovs.has(Aov::emission)) average(film.emission, scratch.emission, 0, 0);
+    if (aovs.has(Aov::albedo)) average(film.albedo, scratch.albedo, 0, 0);
+    for (size_t l = 0; per_light && l < lights; ++l) {
+      const size_t layer = l * pixels, tile_layer = l * tile_stride;
+      if (aovs.has(Aov::light_diffuse)) average(film.light_diffuse, scratch.light_diffuse, layer, tile_layer);
+      if (aovs.has(Aov::light_specular)) average(film.light_specular, scratch.light_specular, layer, tile_layer);
+      if (aovs.has(Aov::light_visibility)) average(film.light_visibility, scratch.light_visibility, layer, tile_layer);
+      if (aovs.has(Aov::light_occluder)) {
+        std::copy_n(scratch.light_occluder.data() + tile_layer + tile_row, tile_w,
+                    film.light_occluder.data() + layer + row);
+      }
+    }
+  }
+}
+
+}  // namespace PHONGRT_KERNELS
+}  // namespace
+}  // namespace phongrt
