@@ -37,6 +37,87 @@ void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
   }
 }
 
+// The camera samples s of the block at (bx, by) (lanes outside [.., x1) × [.., y1) inactive), traced (or their hits
+// given) into `t`, their index rows prefetched. The camera rays are generate_ray's operations, lane-parallel.
+template <int W>
+void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPacket<W>& __restrict packet,
+                  TracedPacket<W>& __restrict t, uint64_t& primary_rays) {
+  constexpr int BW = 4;
+  const RenderOptions& options = job.options;
+  const CameraRays& cam = job.camera;
+  const int spp = options.spp;
+  t.s = s;
+  for (int lane = 0; lane < W; ++lane) {
+    const int px = bx + lane % BW, py = by + lane / BW;
+    t.pixel_x[lane] = static_cast<uint32_t>(px);
+    t.pixel_y[lane] = static_cast<uint32_t>(py);
+    t.active.lanes[lane] = px < x1 && py < y1 ? -1 : 0;
+    t.offset[lane] = Vec2(0.5f);  // pixel_sample_offset at one sample per pixel
+  }
+  for (int lane = 0; spp > 1 && lane < W; ++lane) {
+    if (t.active.lanes[lane]) t.offset[lane] = pixel_sample_offset(options, t.pixel_x[lane], t.pixel_y[lane], s);
+  }
+  if (job.hits) {  // what each sample sees is given. Misses and inactive lanes: instance kNoId.
+    for (int lane = 0; lane < W; ++lane) {
+      const PrimaryHit h = t.active.lanes[lane] ? job.hits->at(t.pixel_x[lane], t.pixel_y[lane], s) : PrimaryHit{};
+      t.instance[lane] = h.instance, t.primitive[lane] = h.primitive, t.bary[lane] = Vec2(h.u, h.v), t.depth[lane] = h.t;
+    }
+  }
+  // (Given hits still need the rays' directions: the side of the surface seen.)
+  float xn[W], yn[W];
+  const float width = cam.width, height = cam.height;
+#pragma omp simd
+  for (int lane = 0; lane < W; ++lane) {
+    const float fx = static_cast<float>(bx + lane % BW) + t.offset[lane].x;
+    const float fy = static_cast<float>(by + lane / BW) + t.offset[lane].y;
+    xn[lane] = (2.0f * fx - width) / width;
+    yn[lane] = (height - 2.0f * fy) / height;
+  }
+  float* const origin[3] = {packet.org_x, packet.org_y, packet.org_z};
+  float* const direction[3] = {packet.dir_x, packet.dir_y, packet.dir_z};
+  const bool perspective = cam.projection == Projection::perspective;
+  for (int c = 0; c < 3; ++c) {
+    const float o = cam.origin[c], f = cam.forward[c], r = cam.right[c], u = cam.up[c];
+    float* __restrict to_origin = origin[c];
+    float* __restrict to_direction = direction[c];
+    if (perspective) {
+#pragma omp simd
+      for (int lane = 0; lane < W; ++lane) to_origin[lane] = o, to_direction[lane] = f + xn[lane] * r + yn[lane] * u;
+    } else {
+#pragma omp simd
+      for (int lane = 0; lane < W; ++lane) to_origin[lane] = o + xn[lane] * r + yn[lane] * u, to_direction[lane] = f;
+    }
+  }
+  for (int lane = 0; lane < W; ++lane) t.ray_direction[lane] = packet.direction(lane);
+  if (job.hits) return;
+  const float znear = cam.znear, zfar = cam.zfar;
+  for (int lane = 0; lane < W; ++lane) {
+    packet.tnear[lane] = znear;
+    packet.tfar[lane] = zfar;
+    packet.time[lane] = 0.0f;
+    packet.mask[lane] = 0xffffffffu;
+    packet.id[lane] = static_cast<uint32_t>(lane);
+    packet.flags[lane] = 0;
+    packet.geom_id[lane] = kNoId;
+    packet.inst_id[lane] = kNoId;
+  }
+  job.accel->intersect(packet, t.active, true);
+  job.accel->instances_of(packet, t.active, t.instance);
+  uint64_t traced = 0;
+  for (int lane = 0; lane < W; ++lane) {
+    t.primitive[lane] = packet.prim_id[lane];
+    t.bary[lane] = Vec2(packet.u[lane], packet.v[lane]);
+    t.depth[lane] = packet.tfar[lane];
+    traced += t.active.lanes[lane] ? 1u : 0u;
+  }
+  primary_rays += traced;
+  for (int lane = 0; lane < W; ++lane) {
+    if (t.instance[lane] != kNoId) {
+      __builtin_prefetch(&mesh_of(job.scene, t.instance[lane]).indices[3 * static_cast<size_t>(t.primitive[lane])]);
+    }
+  }
+}
+
 template <int W>
 void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
   const RenderOptions& options = job.options;
@@ -68,10 +149,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   fill_prefix(scratch.occluder_distance, tile_stride * lights, kInfinity);
   fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
 
-  const CameraRays& cam = job.camera;
-  const bool perspective = cam.projection == Projection::perspective;
   RayPacket<W> packet;
-  float origin[3][W], direction[3][W];  // the camera rays, by component
   ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
   ShadedBatch<W> shaded;
   shaded.lights = per_light ? scratch.light_results.data() : nullptr;
@@ -83,69 +161,10 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   const int packets = blocks_x * blocks_y * spp;
   TracedPacket<W> ring[3];
 
-  // Packet k's camera rays, traced (or its hits given), into `t`.
   const auto trace = [&](int k, TracedPacket<W>& t) {
     const int s = k % spp, block = k / spp;
-    const int bx = x0 + (block % blocks_x) * BW, by = y0 + (block / blocks_x) * BH;
-    t.s = s;
-    // Camera rays for the block's pixels: generate_ray's operations, lane-parallel, every lane written (lanes
-    // outside the tile are inactive).
-    for (int lane = 0; lane < W; ++lane) {
-      const int px = bx + lane % BW, py = by + lane / BW;
-      t.pixel_x[lane] = static_cast<uint32_t>(px);
-      t.pixel_y[lane] = static_cast<uint32_t>(py);
-      t.active.lanes[lane] = px < x1 && py < y1 ? -1 : 0;
-      t.offset[lane] = Vec2(0.5f);  // pixel_sample_offset at one sample per pixel
-    }
-    for (int lane = 0; spp > 1 && lane < W; ++lane) {
-      if (t.active.lanes[lane]) t.offset[lane] = pixel_sample_offset(options, t.pixel_x[lane], t.pixel_y[lane], s);
-    }
-    if (job.hits) {  // what each sample sees is given. Misses and inactive lanes: instance kNoId.
-      for (int lane = 0; lane < W; ++lane) {
-        const PrimaryHit h = t.active.lanes[lane] ? job.hits->at(t.pixel_x[lane], t.pixel_y[lane], s) : PrimaryHit{};
-        t.instance[lane] = h.instance, t.primitive[lane] = h.primitive, t.bary[lane] = Vec2(h.u, h.v), t.depth[lane] = h.t;
-      }
-    }
-    // (Given hits still need the rays' directions: the side of the surface seen.)
-    for (int lane = 0; lane < W; ++lane) {
-      const float fx = static_cast<float>(bx + lane % BW) + t.offset[lane].x;
-      const float fy = static_cast<float>(by + lane / BW) + t.offset[lane].y;
-      const float xn = (2.0f * fx - cam.width) / cam.width;
-      const float yn = (cam.height - 2.0f * fy) / cam.height;
-      for (int c = 0; c < 3; ++c) {
-        const float across = xn * cam.right[c], upward = yn * cam.up[c];
-        origin[c][lane] = perspective ? cam.origin[c] : cam.origin[c] + across + upward;
-        direction[c][lane] = perspective ? cam.forward[c] + across + upward : cam.forward[c];
-      }
-      t.ray_direction[lane] = Vec3(direction[0][lane], direction[1][lane], direction[2][lane]);
-    }
-    if (job.hits) return;
-    for (int lane = 0; lane < W; ++lane) {
-      packet.org_x[lane] = origin[0][lane], packet.org_y[lane] = origin[1][lane], packet.org_z[lane] = origin[2][lane];
-      packet.dir_x[lane] = direction[0][lane], packet.dir_y[lane] = direction[1][lane];
-      packet.dir_z[lane] = direction[2][lane];
-      packet.tnear[lane] = cam.znear;
-      packet.tfar[lane] = cam.zfar;
-      packet.time[lane] = 0.0f;
-      packet.mask[lane] = 0xffffffffu;
-      packet.id[lane] = static_cast<uint32_t>(lane);
-      packet.flags[lane] = 0;
-      packet.geom_id[lane] = kNoId;
-      packet.inst_id[lane] = kNoId;
-    }
-    job.accel->intersect(packet, t.active, true);
-    job.accel->instances_of(packet, t.active, t.instance);
-    for (int lane = 0; lane < W; ++lane) {
-      t.primitive[lane] = packet.prim_id[lane];
-      t.bary[lane] = Vec2(packet.u[lane], packet.v[lane]);
-      t.depth[lane] = packet.tfar[lane];
-      scratch.primary_rays += t.active.lanes[lane] ? 1u : 0u;
-    }
-    for (int lane = 0; lane < W; ++lane) {
-      if (t.instance[lane] != kNoId) {
-        __builtin_prefetch(&mesh_of(scene, t.instance[lane]).indices[3 * static_cast<size_t>(t.primitive[lane])]);
-      }
-    }
+    trace_packet(job, x0 + (block % blocks_x) * BW, y0 + (block / blocks_x) * BH, s, x1, y1, packet, t,
+                 scratch.primary_rays);
   };
 
   if (packets > 0) trace(0, ring[0]);

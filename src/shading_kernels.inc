@@ -27,6 +27,7 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& s
                                                                     : sp.shading_normal;
     const bool flat = mode == ShadingMode::flat, gouraud = mode == ShadingMode::gouraud;
     const float* blend = sp.barycentric[e];
+    #pragma omp simd
     for (int lane = 0; lane < lanes; ++lane) {
       const bool on = active[lane] != 0;
       float p[3], n[3], d[3];
@@ -112,6 +113,7 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
     sample_at(position, c.at_hit);
   }
   const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
+  #pragma omp simd
   for (int lane = 0; lane < lanes; ++lane) {
     const float facing = normal[0][lane] * c.at_hit.to_light[0][lane] + normal[1][lane] * c.at_hit.to_light[1][lane] +
                          normal[2][lane] * c.at_hit.to_light[2][lane];  // glm::dot
@@ -306,6 +308,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           // Shadow rays from the lanes that face the light and gain from it (or whose visibility is asked for),
           // every lane written: shadow_ray(position, shadow_ray_origin(lifted, offset, ng, to_light), at_hit).
           uint32_t count = 0;
+          #pragma omp simd
           for (int lane = 0; lane < W; ++lane) {
             const bool dark = (c.diffuse[0][lane] <= 0.0f) & (c.diffuse[1][lane] <= 0.0f) & (c.diffuse[2][lane] <= 0.0f) &
                               (c.specular[0][lane] <= 0.0f) & (c.specular[1][lane] <= 0.0f) &
@@ -344,6 +347,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           }
         }
         // Facing away: the surface itself blocks the light. Traced: the ray decides.
+        #pragma omp simd
         for (int lane = 0; lane < W; ++lane) {
           const bool facing = c.facing[lane] != 0;
           const bool blocked = trace && traced.lanes[lane] && (context.find_occluders ? rays.hit(lane) : rays.occluded(lane));
