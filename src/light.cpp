@@ -3,9 +3,30 @@
 #include "phongrt/light.h"
 
 #include "phongrt/sampling.h"
+#include "isa_target.h"
 
 namespace phongrt {
 namespace {
+
+// distance_attenuation() for one kind, as a select-only function the lane loops inline (and vectorise).
+template <Attenuation kind>
+[[gnu::always_inline]] inline float attenuate(float distance, float range) {
+  if constexpr (kind == Attenuation::none) {
+    return 1.0f;
+  } else if constexpr (kind == Attenuation::inverse_square) {
+    return 1.0f / std::max(distance * distance, 1e-12f);
+  } else {
+    // KHR_lights_punctual's recommended window clamp(1 − (d/r)⁴, 0, 1) / d²; three.js getDistanceAttenuation
+    // (physically correct lights, decay 2) squares the window.
+    const float ratio = distance / range;
+    const float w = std::clamp(1.0f - ratio * ratio * ratio * ratio, 0.0f, 1.0f);
+    if constexpr (kind == Attenuation::gltf) {
+      return (range > 0.0f ? w : 1.0f) / std::max(distance * distance, 1e-12f);
+    } else {
+      return (range > 0.0f ? w * w : 1.0f) / std::max(distance * distance, 0.01f);
+    }
+  }
+}
 
 // Uniformly samples a direction within the cone of half-angle acos(cos_max) around unit `axis`.
 Vec3 sample_cone(Vec3 axis, float cos_max, Vec2 u) {
@@ -93,28 +114,13 @@ struct Sampler {
 float distance_attenuation(Attenuation attenuation, float distance, float range) {
   switch (attenuation) {
     case Attenuation::none:
-      return 1.0f;
+      return attenuate<Attenuation::none>(distance, range);
     case Attenuation::inverse_square:
-      return 1.0f / std::max(distance * distance, 1e-12f);
-    case Attenuation::gltf: {
-      // KHR_lights_punctual's recommended window: clamp(1 − (d/r)⁴, 0, 1) / d².
-      float window = 1.0f;
-      if (range > 0.0f) {
-        const float ratio = distance / range;
-        window = std::clamp(1.0f - ratio * ratio * ratio * ratio, 0.0f, 1.0f);
-      }
-      return window / std::max(distance * distance, 1e-12f);
-    }
-    case Attenuation::three: {
-      // three.js getDistanceAttenuation (physically correct lights, decay 2): the window is squared.
-      float window = 1.0f;
-      if (range > 0.0f) {
-        const float ratio = distance / range;
-        const float w = std::clamp(1.0f - ratio * ratio * ratio * ratio, 0.0f, 1.0f);
-        window = w * w;
-      }
-      return window / std::max(distance * distance, 0.01f);
-    }
+      return attenuate<Attenuation::inverse_square>(distance, range);
+    case Attenuation::gltf:
+      return attenuate<Attenuation::gltf>(distance, range);
+    case Attenuation::three:
+      return attenuate<Attenuation::three>(distance, range);
   }
   return 1.0f;
 }
@@ -133,9 +139,32 @@ float spot_cone_factor(const SpotLight& spot, float cos_theta) {
   return t * t;
 }
 
-void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
-                        LightSampleLanes& out) {
-  lanes = std::clamp(lanes, 0, kMaxLanes);
+namespace {
+
+// A point light without extent for the lanes [0, lanes), lane-parallel: toward() with the same operations in the
+// same order; inactive lanes get zeros.
+template <Attenuation kind>
+[[gnu::always_inline]] inline void point_lanes(const Light& light, const PointLight& p, int lanes, const int32_t* active,
+                                               const Vec3* point, LightSampleLanes& out) {
+  const Color emitted = light.color * light.intensity;
+  const float range = light.range;
+#pragma omp simd
+  for (int lane = 0; lane < lanes; ++lane) {
+    const bool on = active[lane] != 0;
+    const float ox = p.position.x - point[lane].x, oy = p.position.y - point[lane].y, oz = p.position.z - point[lane].z;
+    const float distance = std::sqrt(ox * ox + oy * oy + oz * oz);  // glm::length
+    const bool away = distance > 0.0f;
+    out.to_light[0][lane] = on && away ? ox / distance : 0.0f;
+    out.to_light[1][lane] = on ? (away ? oy / distance : 1.0f) : 0.0f;
+    out.to_light[2][lane] = on && away ? oz / distance : 0.0f;
+    out.distance[lane] = on ? distance : 0.0f;
+    const float falloff = attenuate<kind>(distance, range);
+    for (int c = 0; c < 3; ++c) out.radiance[c][lane] = on ? emitted[c] * falloff : 0.0f;
+  }
+}
+
+[[gnu::always_inline]] inline void sample_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point,
+                                                const Vec2* u, LightSampleLanes& out) {
   const auto put = [&out](int lane, const LightSample& sample) {
     for (int c = 0; c < 3; ++c) out.to_light[c][lane] = sample.to_light[c], out.radiance[c][lane] = sample.radiance[c];
     out.distance[lane] = sample.distance;
@@ -150,23 +179,35 @@ void sample_light_lanes(const Light& light, int lanes, const int32_t* active, co
         light.shape);
     return;
   }
-  // A point light without extent, lane-parallel: toward() with the same operations in the same order.
-  const Color emitted = light.color * light.intensity;
-  for (int lane = 0; lane < lanes; ++lane) {
-    if (!active[lane]) {
-      put(lane, none);
-      continue;
-    }
-    const float ox = p->position.x - point[lane].x, oy = p->position.y - point[lane].y, oz = p->position.z - point[lane].z;
-    const float distance = std::sqrt(ox * ox + oy * oy + oz * oz);  // glm::length
-    const bool away = distance > 0.0f;
-    out.to_light[0][lane] = away ? ox / distance : 0.0f;
-    out.to_light[1][lane] = away ? oy / distance : 1.0f;
-    out.to_light[2][lane] = away ? oz / distance : 0.0f;
-    out.distance[lane] = distance;
-    const float falloff = distance_attenuation(light.attenuation, distance, light.range);
-    for (int c = 0; c < 3; ++c) out.radiance[c][lane] = emitted[c] * falloff;
+  switch (light.attenuation) {
+    case Attenuation::none:
+      return point_lanes<Attenuation::none>(light, *p, lanes, active, point, out);
+    case Attenuation::inverse_square:
+      return point_lanes<Attenuation::inverse_square>(light, *p, lanes, active, point, out);
+    case Attenuation::gltf:
+      return point_lanes<Attenuation::gltf>(light, *p, lanes, active, point, out);
+    case Attenuation::three:
+      return point_lanes<Attenuation::three>(light, *p, lanes, active, point, out);
   }
+  for (int lane = 0; lane < lanes; ++lane) put(lane, none);  // (no other attenuation exists)
+}
+
+#if PHONGRT_AVX512_KERNELS
+PHONGRT_TARGET_AVX512 void sample_lanes_avx512(const Light& light, int lanes, const int32_t* active, const Vec3* point,
+                                               const Vec2* u, LightSampleLanes& out) {
+  sample_lanes(light, lanes, active, point, u, out);
+}
+#endif
+
+}  // namespace
+
+void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
+                        LightSampleLanes& out) {
+  lanes = std::clamp(lanes, 0, kMaxLanes);
+#if PHONGRT_AVX512_KERNELS
+  if (best_isa() == Isa::avx512) return sample_lanes_avx512(light, lanes, active, point, u, out);
+#endif
+  sample_lanes(light, lanes, active, point, u, out);
 }
 
 LightSample sample_light(const Light& light, Vec3 point, Vec2 u) {

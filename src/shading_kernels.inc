@@ -239,11 +239,11 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   // the lane before copies that lane's values (the same function of the same inputs).
   ReflectionParams params[W];
   int previous = -1;  // last active lane
+  uint32_t uniform_material = kNoId;  // the previous lane's material, when untextured
   for (int lane = 0; lane < W; ++lane) {
     if (!active[lane]) continue;
     const uint32_t material_index = surface.material[lane];
-    const Material& material = scene.materials[material_index];
-    if (previous >= 0 && surface.material[previous] == material_index && is_uniform(material)) {
+    if (material_index == uniform_material) {
       params[lane] = params[previous];
       out.ambient[lane] = out.ambient[previous];
       out.emission[lane] = out.emission[previous];
@@ -253,6 +253,8 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       continue;
     }
     previous = lane;
+    const Material& material = scene.materials[material_index];
+    uniform_material = is_uniform(material) ? material_index : kNoId;
     const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
                         Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
     const MaterialSample sample = evaluate_material(material, scene.textures, uv);

@@ -408,7 +408,10 @@ float surface_alpha(const Scene& scene, const Instance& instance, uint32_t primi
   return alpha;
 }
 
-void shadow_starts(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes], float offset[kMaxLanes]) {
+namespace {
+
+[[gnu::always_inline]] inline void shadow_starts_lanes(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes],
+                                                       float offset[kMaxLanes]) {
   // The same operations in the same order as the vector forms (glm::dot sums x, y, z in order; std::max takes
   // the first of equals), lane-parallel.
   lanes = std::clamp(lanes, 0, kMaxLanes);
@@ -450,6 +453,22 @@ void shadow_starts(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes],
     lifted[1][i] = lift ? ly : py;
     lifted[2][i] = lift ? lz : pz;
   }
+}
+
+#if PHONGRT_AVX512_KERNELS
+PHONGRT_TARGET_AVX512 void shadow_starts_avx512(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes],
+                                                float offset[kMaxLanes]) {
+  shadow_starts_lanes(s, lanes, lifted, offset);
+}
+#endif
+
+}  // namespace
+
+void shadow_starts(const SurfaceLanes& s, int lanes, float lifted[3][kMaxLanes], float offset[kMaxLanes]) {
+#if PHONGRT_AVX512_KERNELS
+  if (best_isa() == Isa::avx512) return shadow_starts_avx512(s, lanes, lifted, offset);
+#endif
+  shadow_starts_lanes(s, lanes, lifted, offset);
 }
 
 namespace {

@@ -40,3 +40,7 @@ gtest_discover_tests(phongrt_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:phongrt>)
 add_test(NAME example_render_file COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/example_test.sh
                                           $<TARGET_FILE:phongrt_example_render_file> $<TARGET_FILE:phongrt>)
+
+# The AVX-512 kernels against the baseline ones, byte for byte (skipped on CPUs without AVX-512).
+add_test(NAME isa_kernels COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/isa_test.sh $<TARGET_FILE:phongrt>)
+set_tests_properties(isa_kernels PROPERTIES SKIP_RETURN_CODE 77)

@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "phongrt/error.h"
+#include "phongrt/isa.h"
 #include "phongrt/version.h"
 
 #include <fmt/core.h>
@@ -13,7 +14,8 @@
 int main(int argc, char** argv) {
   using namespace phongrt;
   CLI::App app{"phongrt — a Phong / Blinn-Phong ray tracer on Embree", "phongrt"};
-  app.set_version_flag("--version", std::string("phongrt ") + std::string(version()));
+  app.set_version_flag("--version", std::string("phongrt ") + std::string(version()) + " (kernels: " +
+                                        isa_name(best_isa()) + ")");
   app.require_subcommand(1);
   cli::Runner run;
   cli::add_render_command(app, run);
