@@ -18,12 +18,13 @@ int main(int argc, char** argv) {
   CLI::App app{"phongrt instruction-count workload: two renders and one ceiling trace of a bench scene"};
   std::string scene_spec = "hall:300k";
   int width = 480, height = 270, packet_width = 16, renders = 2;
-  bool shadows = true;
+  bool shadows = true, all_aovs = false;
   app.add_option("--scene", scene_spec, "KIND:COUNT (terrain, spheres, hall)")->capture_default_str();
   app.add_option("--width", width)->capture_default_str()->check(CLI::Range(1, 8192));
   app.add_option("--height", height)->capture_default_str()->check(CLI::Range(1, 8192));
   app.add_option("--packet-width", packet_width, "8 or 16")->capture_default_str()->check(CLI::IsMember({8, 16}));
   app.add_flag("!--no-shadows", shadows, "Camera rays only");
+  app.add_flag("--all-aovs", all_aovs, "Render every AOV (the bench's 'all AOVs' measurement)");
   app.add_option("--renders", renders, "Renders (count_work.sh divides by 2; more dilute the set-up in a profile)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
     options.threads = 1;
     options.packet_width = packet_width;
     options.shading.shadows = shadows;
+    if (all_aovs) options.aovs = AovSet::all();
     Film film;
     for (int i = 0; i < renders; ++i) render(scene, accel, scene.cameras[0], options, film);
     bench::CeilingOptions ceiling_options;
