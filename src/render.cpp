@@ -74,17 +74,9 @@ void fill_prefix(std::vector<T>& v, size_t n, T value) {
 }  // namespace
 }  // namespace phongrt
 
-// The tile kernel, once per instruction set (isa_target.h).
-#define PHONGRT_KERNELS baseline_kernels
-#include "render_kernels.inc"
-#undef PHONGRT_KERNELS
-#if PHONGRT_AVX512_KERNELS
-PHONGRT_BEGIN_AVX512
-#define PHONGRT_KERNELS avx512_kernels
-#include "render_kernels.inc"
-#undef PHONGRT_KERNELS
-PHONGRT_END_AVX512
-#endif
+// The tile kernel, once per instruction set (isa_kernels.h).
+#define PHONGRT_KERNELS_FILE "render_kernels.inc"
+#include "isa_kernels.h"
 
 namespace phongrt {
 

@@ -91,17 +91,9 @@ struct ContributionLanes {
 }  // namespace
 }  // namespace phongrt
 
-// The packet kernels, once per instruction set (isa_target.h).
-#define PHONGRT_KERNELS baseline_kernels
-#include "shading_kernels.inc"
-#undef PHONGRT_KERNELS
-#if PHONGRT_AVX512_KERNELS
-PHONGRT_BEGIN_AVX512
-#define PHONGRT_KERNELS avx512_kernels
-#include "shading_kernels.inc"
-#undef PHONGRT_KERNELS
-PHONGRT_END_AVX512
-#endif
+// The packet kernels, once per instruction set (isa_kernels.h).
+#define PHONGRT_KERNELS_FILE "shading_kernels.inc"
+#include "isa_kernels.h"
 
 namespace phongrt {
 
