@@ -122,7 +122,7 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
 }
 
 void illuminate_kernel(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
-                const Viewer& viewer, ShadingMode mode, LightContribution& c) {
+                       const Viewer& viewer, ShadingMode mode, LightContribution& c) {
   const int32_t active = -1;
   SurfaceLanes one;
   one.set(0, sp);
@@ -134,7 +134,8 @@ void illuminate_kernel(const SurfacePoint& sp, const ReflectionParams& params, c
 }
 
 void illuminate_packet_kernel(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params,
-                       const Light& light, const Vec2* u, const Viewer& viewer, ShadingMode mode, LightContribution* c) {
+                              const Light& light, const Vec2* u, const Viewer& viewer, ShadingMode mode,
+                              LightContribution* c) {
   EvaluationLanes ev;
   prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
   // A directional light without a disc is sampled once (as shade_packet does: the sample ignores P and u).
@@ -152,8 +153,8 @@ void illuminate_packet_kernel(const int32_t* active, const SurfaceLanes& sp, con
   }
 }
 
-void prepare_lanes_kernel(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params, const Viewer& viewer,
-                   ShadingMode mode, PreparedPoint* points) {
+void prepare_lanes_kernel(const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* params,
+                          const Viewer& viewer, ShadingMode mode, PreparedPoint* points) {
   EvaluationLanes ev;
   prepare_evaluations(kMaxLanes, active, sp, params, viewer, mode, ev);
   for (int e = 0; e < ev.points; ++e) {
@@ -166,7 +167,7 @@ void prepare_lanes_kernel(const int32_t* active, const SurfaceLanes& sp, const R
 }
 
 void illuminate_prepared_kernel(int points, const PreparedPoint* prepared, LobeNormalization normalization,
-                         const LightSampleLanes& sample, ReflectionLanes& in, ReflectionLanesResult& out) {
+                                const LightSampleLanes& sample, ReflectionLanes& in, ReflectionLanesResult& out) {
   for (int e = 0; e < points; ++e) {
     const PreparedPoint& point = prepared[e];
     // Rows of a fixed size, which the compiler copies inline (a copy of the whole arrays became memmove calls).
