@@ -67,7 +67,7 @@ add_library(phongrt_lib STATIC
 add_library(phongrt::phongrt ALIAS phongrt_lib)
 set_target_properties(phongrt_lib PROPERTIES OUTPUT_NAME phongrt)
 target_include_directories(phongrt_lib PUBLIC include)
-target_compile_definitions(phongrt_lib PRIVATE PHONGRT_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(phongrt_lib PRIVATE PHONGRT_VERSION="${PROJECT_VERSION}" PHONGRT_SIMD_LANE_LOOPS)
 # The shading lane loops (reflect_light_lanes) vectorise: the library never reads errno nor traps on float
 # exceptions, so sqrt needs no errno path and selects may compute both arms; `omp simd` marks the loops
 # (no OpenMP runtime). None of these changes a result. No FMA contraction: the reflection model is also

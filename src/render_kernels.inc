@@ -64,30 +64,15 @@ void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPack
     }
   }
   // (Given hits still need the rays' directions: the side of the surface seen.)
-  float xn[W], yn[W];
-  const float width = cam.width, height = cam.height;
+  float film_x[W], film_y[W];
 #pragma omp simd
   for (int lane = 0; lane < W; ++lane) {
-    const float fx = static_cast<float>(bx + lane % BW) + t.offset[lane].x;
-    const float fy = static_cast<float>(by + lane / BW) + t.offset[lane].y;
-    xn[lane] = (2.0f * fx - width) / width;
-    yn[lane] = (height - 2.0f * fy) / height;
+    film_x[lane] = static_cast<float>(bx + lane % BW) + t.offset[lane].x;
+    film_y[lane] = static_cast<float>(by + lane / BW) + t.offset[lane].y;
   }
   float* const origin[3] = {packet.org_x, packet.org_y, packet.org_z};
   float* const direction[3] = {packet.dir_x, packet.dir_y, packet.dir_z};
-  const bool perspective = cam.projection == Projection::perspective;
-  for (int c = 0; c < 3; ++c) {
-    const float o = cam.origin[c], f = cam.forward[c], r = cam.right[c], u = cam.up[c];
-    float* __restrict to_origin = origin[c];
-    float* __restrict to_direction = direction[c];
-    if (perspective) {
-#pragma omp simd
-      for (int lane = 0; lane < W; ++lane) to_origin[lane] = o, to_direction[lane] = f + xn[lane] * r + yn[lane] * u;
-    } else {
-#pragma omp simd
-      for (int lane = 0; lane < W; ++lane) to_origin[lane] = o + xn[lane] * r + yn[lane] * u, to_direction[lane] = f;
-    }
-  }
+  generate_rays(cam, W, film_x, film_y, origin, direction);
   for (int lane = 0; lane < W; ++lane) t.ray_direction[lane] = packet.direction(lane);
   if (job.hits) return;
   const float znear = cam.znear, zfar = cam.zfar;

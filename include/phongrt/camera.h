@@ -51,20 +51,38 @@ struct CameraRays {
 /// Prepares `camera` for a width × height image (aspect = width/height unless the camera fixes it).
 CameraRays prepare_camera(const Camera& camera, int width, int height);
 
-/// The primary ray through film position `film` in pixels: (x + ½, y + ½) is pixel (x, y)'s centre,
-/// with NDC xn = 2·film.x/W − 1, yn = 1 − 2·film.y/H (computed as (2x − W)/W so that the centre of an
-/// odd-sized image is exactly 0).
-inline Ray generate_ray(const CameraRays& cam, Vec2 film) {
-  const float xn = (2.0f * film.x - cam.width) / cam.width;
-  const float yn = (cam.height - 2.0f * film.y) / cam.height;
-  Ray ray;
-  if (cam.projection == Projection::perspective) {
-    ray.origin = cam.origin;
-    ray.direction = cam.forward + xn * cam.right + yn * cam.up;
-  } else {
-    ray.origin = cam.origin + xn * cam.right + yn * cam.up;
-    ray.direction = cam.forward;
+/// The primary rays through `lanes` (≤ kMaxLanes) film positions in pixels, by component: origin[c][lane],
+/// direction[c][lane]. (x + ½, y + ½) is pixel (x, y)'s centre, with NDC xn = 2·film.x/W − 1, yn = 1 − 2·film.y/H
+/// (computed as (2x − W)/W so that the centre of an odd-sized image is exactly 0). The render loop's packets call
+/// it for all their lanes; generate_ray is its one-lane case.
+inline void generate_rays(const CameraRays& cam, int lanes, const float* film_x, const float* film_y,
+                          float* const origin[3], float* const direction[3]) {
+  float xn[kMaxLanes], yn[kMaxLanes];
+  const float width = cam.width, height = cam.height;
+  PHONGRT_LANE_LOOP
+  for (int lane = 0; lane < lanes; ++lane) {
+    xn[lane] = (2.0f * film_x[lane] - width) / width;
+    yn[lane] = (height - 2.0f * film_y[lane]) / height;
   }
+  const bool perspective = cam.projection == Projection::perspective;
+  for (int c = 0; c < 3; ++c) {
+    const float o = cam.origin[c], f = cam.forward[c], r = cam.right[c], u = cam.up[c];
+    float* to_origin = origin[c];
+    float* to_direction = direction[c];
+    PHONGRT_LANE_LOOP
+    for (int lane = 0; lane < lanes; ++lane) {
+      to_origin[lane] = perspective ? o : o + xn[lane] * r + yn[lane] * u;
+      to_direction[lane] = perspective ? f + xn[lane] * r + yn[lane] * u : f;
+    }
+  }
+}
+
+/// The primary ray through film position `film` in pixels (generate_rays of one lane).
+inline Ray generate_ray(const CameraRays& cam, Vec2 film) {
+  Ray ray;
+  float* const origin[3] = {&ray.origin.x, &ray.origin.y, &ray.origin.z};
+  float* const direction[3] = {&ray.direction.x, &ray.direction.y, &ray.direction.z};
+  generate_rays(cam, 1, &film.x, &film.y, origin, direction);
   ray.tnear = cam.znear;
   ray.tfar = cam.zfar;
   return ray;

@@ -24,6 +24,14 @@ inline constexpr float kInfinity = 3.402823466e+38f;  // FLT_MAX: Embree's "no u
 /// The widest packet shaded at once (Embree's 16-wide packets): the size of every lane array.
 inline constexpr int kMaxLanes = 16;
 
+/// Marks a lane loop of an inline function `omp simd` where the library itself compiles it (with -fopenmp-simd and
+/// PHONGRT_SIMD_LANE_LOOPS, CMakeLists.txt); elsewhere nothing, so that other code needs no OpenMP flag.
+#if defined(PHONGRT_SIMD_LANE_LOOPS)
+#define PHONGRT_LANE_LOOP _Pragma("omp simd")
+#else
+#define PHONGRT_LANE_LOOP
+#endif
+
 /// Largest absolute component: the scale a float position's rounding error is proportional to.
 inline float max_abs_component(Vec3 v) {
   return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
