@@ -158,93 +158,89 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     if (k + 2 < packets) trace(k + 2, ring[(k + 2) % 3]);
     if (k + 1 < packets) prefetch_vertices(scene, ring[(k + 1) % 3]);
     const TracedPacket<W>& t = ring[k % 3];
-    {
-      {
-        const int s = t.s;
-        const LaneMask<W>& active = t.active;
-        const Vec2* offset = t.offset;
-        const uint32_t* instance = t.instance;
-        const float* depth = t.depth;
-        for (int lane = 0; lane < W; ++lane) {
-          batch.pixel_x[lane] = t.pixel_x[lane];
-          batch.pixel_y[lane] = t.pixel_y[lane];
-          batch.sample_index[lane] = static_cast<uint32_t>(s);
-        }
-        const auto sample_index = [&](int lane) {
-          return (static_cast<size_t>(batch.pixel_y[lane]) * options.width + batch.pixel_x[lane]) * spp + s;
-        };
+    const int s = t.s;
+    const LaneMask<W>& active = t.active;
+    const Vec2* offset = t.offset;
+    const uint32_t* instance = t.instance;
+    const float* depth = t.depth;
+    for (int lane = 0; lane < W; ++lane) {
+      batch.pixel_x[lane] = t.pixel_x[lane];
+      batch.pixel_y[lane] = t.pixel_y[lane];
+      batch.sample_index[lane] = static_cast<uint32_t>(s);
+    }
+    const auto sample_index = [&](int lane) {
+      return (static_cast<size_t>(batch.pixel_y[lane]) * options.width + batch.pixel_x[lane]) * spp + s;
+    };
 
-        // Hits become surface records, exactly once each (or come cached).
-        for (int lane = 0; lane < W; ++lane) {
-          batch.active.lanes[lane] = active.lanes[lane] && instance[lane] != kNoId ? -1 : 0;
+    // Hits become surface records, exactly once each (or come cached).
+    for (int lane = 0; lane < W; ++lane) {
+      batch.active.lanes[lane] = active.lanes[lane] && instance[lane] != kNoId ? -1 : 0;
+    }
+    if (job.hits && !job.hits->surfaces.empty()) {
+      for (int lane = 0; lane < W; ++lane) {
+        if (batch.active.lanes[lane]) batch.surface.set(lane, job.hits->surfaces[sample_index(lane)]);
+      }
+    } else {
+      make_surface_points(scene, W, batch.active.lanes, instance, t.primitive, t.bary, t.ray_direction, batch.surface);
+    }
+    if (job.record) {
+      for (int lane = 0; lane < W; ++lane) {
+        if (!active.lanes[lane]) continue;
+        const bool covered = batch.active.lanes[lane] != 0;
+        job.record->hits[sample_index(lane)] =
+            covered ? PrimaryHit{instance[lane], t.primitive[lane], t.bary[lane].x, t.bary[lane].y, depth[lane]}
+                    : PrimaryHit{};
+        if (covered && !job.record->surfaces.empty()) {
+          job.record->surfaces[sample_index(lane)] = batch.surface.point(lane);
         }
-        if (job.hits && !job.hits->surfaces.empty()) {
-          for (int lane = 0; lane < W; ++lane) {
-            if (batch.active.lanes[lane]) batch.surface.set(lane, job.hits->surfaces[sample_index(lane)]);
-          }
-        } else {
-          make_surface_points(scene, W, batch.active.lanes, instance, t.primitive, t.bary, t.ray_direction, batch.surface);
-        }
-        if (job.record) {
-          for (int lane = 0; lane < W; ++lane) {
-            if (!active.lanes[lane]) continue;
-            const bool covered = batch.active.lanes[lane] != 0;
-            job.record->hits[sample_index(lane)] =
-                covered ? PrimaryHit{instance[lane], t.primitive[lane], t.bary[lane].x, t.bary[lane].y, depth[lane]}
-                        : PrimaryHit{};
-            if (covered && !job.record->surfaces.empty()) {
-              job.record->surfaces[sample_index(lane)] = batch.surface.point(lane);
-            }
-          }
-          continue;
-        }
-        shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
+      }
+      continue;
+    }
+    shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
 
-        // Add the samples to the tile's sums: the beauty, then (when asked for) the other layers.
-        for (int lane = 0; lane < W; ++lane) {
-          if (!active.lanes[lane]) continue;
-          const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
-                            (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
-          const bool covered = batch.active.lanes[lane] != 0;
-          scratch.beauty[tp] += covered ? Vec4(shaded.color[lane], 1.0f) : Vec4(job.background, 0.0f);
-        }
-        for (int lane = 0; layers && lane < W; ++lane) {
-          if (!active.lanes[lane]) continue;
-          const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
-          const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
-          const bool covered = batch.active.lanes[lane] != 0;
-          if (covered) {
-            if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient[lane];
-            if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission[lane];
-            if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo[lane];
-            for (size_t l = 0; per_light && l < lights; ++l) {
-              const LightResult& r = shaded.lights[l * W + lane];
-              const size_t lp = l * tile_stride + tp;
-              if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
-              if (!scratch.light_specular.empty()) scratch.light_specular[lp] += r.specular;
-              if (!scratch.light_visibility.empty()) scratch.light_visibility[lp] += r.visibility;
-              if (!scratch.light_occluder.empty() && r.occluder != kNoId && r.occluder_distance < scratch.occluder_distance[lp]) {
-                scratch.occluder_distance[lp] = r.occluder_distance;
-                scratch.light_occluder[lp] = r.occluder;
-              }
-            }
-          }
-          // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
-          if (!data_aovs) continue;
-          const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
-          if (d < scratch.centre_distance[tp]) {
-            scratch.centre_distance[tp] = d;
-            const size_t p = film.index(px, py);
-            const SurfaceLanes& sp = batch.surface;
-            if (aovs.has(Aov::normal)) film.normal[p] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
-            if (aovs.has(Aov::position)) film.position[p] = covered ? sp.position_at(lane) : Vec3(0.0f);
-            // Camera rays have camera-space z = −1, so the hit distance t is the depth along −Z.
-            if (aovs.has(Aov::depth)) film.depth[p] = covered ? depth[lane] : std::numeric_limits<float>::infinity();
-            if (aovs.has(Aov::object_id)) film.object_id[p] = covered ? sp.object[lane] : kNoId;
-            if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
-            if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
+    // Add the samples to the tile's sums: the beauty, then (when asked for) the other layers.
+    for (int lane = 0; lane < W; ++lane) {
+      if (!active.lanes[lane]) continue;
+      const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
+                        (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
+      const bool covered = batch.active.lanes[lane] != 0;
+      scratch.beauty[tp] += covered ? Vec4(shaded.color[lane], 1.0f) : Vec4(job.background, 0.0f);
+    }
+    for (int lane = 0; layers && lane < W; ++lane) {
+      if (!active.lanes[lane]) continue;
+      const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
+      const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
+      const bool covered = batch.active.lanes[lane] != 0;
+      if (covered) {
+        if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient[lane];
+        if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission[lane];
+        if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo[lane];
+        for (size_t l = 0; per_light && l < lights; ++l) {
+          const LightResult& r = shaded.lights[l * W + lane];
+          const size_t lp = l * tile_stride + tp;
+          if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
+          if (!scratch.light_specular.empty()) scratch.light_specular[lp] += r.specular;
+          if (!scratch.light_visibility.empty()) scratch.light_visibility[lp] += r.visibility;
+          if (!scratch.light_occluder.empty() && r.occluder != kNoId && r.occluder_distance < scratch.occluder_distance[lp]) {
+            scratch.occluder_distance[lp] = r.occluder_distance;
+            scratch.light_occluder[lp] = r.occluder;
           }
         }
+      }
+      // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
+      if (!data_aovs) continue;
+      const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
+      if (d < scratch.centre_distance[tp]) {
+        scratch.centre_distance[tp] = d;
+        const size_t p = film.index(px, py);
+        const SurfaceLanes& sp = batch.surface;
+        if (aovs.has(Aov::normal)) film.normal[p] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
+        if (aovs.has(Aov::position)) film.position[p] = covered ? sp.position_at(lane) : Vec3(0.0f);
+        // Camera rays have camera-space z = −1, so the hit distance t is the depth along −Z.
+        if (aovs.has(Aov::depth)) film.depth[p] = covered ? depth[lane] : std::numeric_limits<float>::infinity();
+        if (aovs.has(Aov::object_id)) film.object_id[p] = covered ? sp.object[lane] : kNoId;
+        if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
+        if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
       }
     }
   }
