@@ -48,14 +48,36 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
   params.normalization = options.normalization;
 }
 
-void set_material_lane(ReflectionLanes& in, int lane, const ReflectionParams& params) {
+namespace {
+
+// The material terms of a packet's lanes, as ReflectionLanes holds them (its kd, ks, shininess and phong_lobe).
+struct MaterialLanes {
+  float kd[3][kMaxLanes], ks[3][kMaxLanes];
+  float shininess[kMaxLanes];
+  int32_t phong_lobe[kMaxLanes];
+};
+
+// Lane `lane` of `to` (ReflectionLanes or MaterialLanes) from `params`.
+template <typename Lanes>
+void set_material(Lanes& to, int lane, const ReflectionParams& params) {
   for (int c = 0; c < 3; ++c) {
-    in.kd[c][lane] = params.kd[c];
-    in.ks[c][lane] = params.ks[c];
+    to.kd[c][lane] = params.kd[c];
+    to.ks[c][lane] = params.ks[c];
   }
-  in.shininess[lane] = params.shininess;
-  in.phong_lobe[lane] = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;
+  to.shininess[lane] = params.shininess;
+  to.phong_lobe[lane] = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;
 }
+
+// The lanes [0, lanes) of `params` as material lanes.
+MaterialLanes material_lanes(int lanes, const ReflectionParams* params) {
+  MaterialLanes m{};
+  for (int lane = 0; lane < lanes; ++lane) set_material(m, lane, params[lane]);
+  return m;
+}
+
+}  // namespace
+
+void set_material_lane(ReflectionLanes& in, int lane, const ReflectionParams& params) { set_material(in, lane, params); }
 
 namespace {
 

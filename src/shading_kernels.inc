@@ -11,9 +11,8 @@ namespace PHONGRT_KERNELS {
 // shading normal (phong), at the centroid with the face normal (flat), or at the three vertices with their
 // normals, blended by the barycentrics (gouraud). Normals, views and material terms are filled once; each
 // light only changes to_light. Lanes [0, lanes) are written; inactive ones with zeros, which reflect nothing.
-void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* lane_params,
+void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& sp, const MaterialLanes& materials,
                          const Viewer& viewer, ShadingMode mode, EvaluationLanes& ev) {
-  const ReflectionParams none{Color(0.0f), Color(0.0f), 0.0f};
   ev.points = mode == ShadingMode::gouraud ? 3 : 1;
   const float largest = std::numeric_limits<float>::max();
   const Vec3 eye = viewer.eye, away = -viewer.forward;  // away: the orthographic view, and to_viewer's fallback
@@ -51,8 +50,24 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& s
         in.to_light[c][lane] = 0.0f;
       }
     }
-    for (int lane = 0; lane < lanes; ++lane) set_material_lane(in, lane, active[lane] ? lane_params[lane] : none);
+    // The material terms; inactive lanes get zeros (a material of no reflectance, Blinn's lobe).
+    #pragma omp simd
+    for (int lane = 0; lane < lanes; ++lane) {
+      const bool on = active[lane] != 0;
+      for (int c = 0; c < 3; ++c) {
+        in.kd[c][lane] = on ? materials.kd[c][lane] : 0.0f;
+        in.ks[c][lane] = on ? materials.ks[c][lane] : 0.0f;
+      }
+      in.shininess[lane] = on ? materials.shininess[lane] : 0.0f;
+      in.phong_lobe[lane] = on ? materials.phong_lobe[lane] : 0;
+    }
   }
+}
+
+// prepare_evaluations() for lanes whose material terms are given as ReflectionParams.
+void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* lane_params,
+                         const Viewer& viewer, ShadingMode mode, EvaluationLanes& ev) {
+  prepare_evaluations(lanes, active, sp, material_lanes(lanes, lane_params), viewer, mode, ev);
 }
 
 // Evaluation point e (of `points`) lit by `sample`: the model with the light's directions (written into `in`),
@@ -235,35 +250,33 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   const Color ambient_light = options.ambient_light.value_or(scene.ambient);
   const int32_t* active = batch.active.lanes;
   const SurfaceLanes& surface = batch.surface;
+  if (!batch.active.any()) return;  // a packet that hit nothing (sky): nothing to shade
 
   // Materials, once per lane: ambient and emission are unlit terms. A lane with the untextured material of
-  // the lane before copies that lane's values (the same function of the same inputs).
-  ReflectionParams params[W];
-  int previous = -1;  // last active lane
+  // the lane before takes that lane's values (the same function of the same inputs), kept in locals.
+  MaterialLanes materials{};  // (inactive lanes: read, then discarded by prepare_evaluations)
   uint32_t uniform_material = kNoId;  // the previous lane's material, when untextured
+  ReflectionParams params;
+  Color ambient(0.0f), emission(0.0f), albedo(0.0f);
   for (int lane = 0; lane < W; ++lane) {
     if (!active[lane]) continue;
     const uint32_t material_index = surface.material[lane];
-    if (material_index == uniform_material) {
-      params[lane] = params[previous];
-      out.ambient[lane] = out.ambient[previous];
-      out.emission[lane] = out.emission[previous];
-      out.albedo[lane] = out.albedo[previous];
-      out.color[lane] = out.color[previous];
-      previous = lane;
-      continue;
+    if (material_index != uniform_material) {
+      const Material& material = scene.materials[material_index];
+      uniform_material = is_uniform(material) ? material_index : kNoId;
+      const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
+                          Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
+      const MaterialSample sample = evaluate_material(material, scene.textures, uv);
+      reflection_params(material, sample, options, params);
+      ambient = ambient_reflection(sample.ka, ambient_light, options.normalization);
+      emission = sample.emission;
+      albedo = sample.albedo;
     }
-    previous = lane;
-    const Material& material = scene.materials[material_index];
-    uniform_material = is_uniform(material) ? material_index : kNoId;
-    const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
-                        Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
-    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
-    reflection_params(material, sample, options, params[lane]);
-    out.ambient[lane] = ambient_reflection(sample.ka, ambient_light, options.normalization);
-    out.emission[lane] = sample.emission;
-    out.albedo[lane] = sample.albedo;
-    out.color[lane] = out.ambient[lane] + out.emission[lane];
+    set_material(materials, lane, params);
+    out.ambient[lane] = ambient;
+    out.emission[lane] = emission;
+    out.albedo[lane] = albedo;
+    out.color[lane] = ambient + emission;
   }
 
   if (options.ao_samples > 0) occlude_ambient(context, batch, out, shadow_rays);
@@ -272,7 +285,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   EvaluationLanes evaluations;
   float lifted[3][kMaxLanes], offset[kMaxLanes];  // where the lanes' shadow rays start (shadow_starts)
   if (!scene.lights.empty()) {
-    prepare_evaluations(W, active, surface, params, context.viewer, options.mode, evaluations);
+    prepare_evaluations(W, active, surface, materials, context.viewer, options.mode, evaluations);
     if (options.shadows) shadow_starts(surface, W, lifted, offset);
   }
   for (size_t l = 0; l < scene.lights.size(); ++l) {

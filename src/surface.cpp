@@ -172,7 +172,8 @@ PHONGRT_TARGET_AVX512 inline void store_lanes(__mmask16 on, uint32_t* to, __m512
 }
 
 // gather_lanes() for a packet whose active lanes all hit one untransformed instance (packets mostly do), with
-// AVX-512 gathers: the same values in the same places. Returns false, writing nothing, for any other packet.
+// AVX-512 gathers, or that has no active lane (sky), with stores: the same values in the same places. Returns
+// false, writing nothing, for any other packet.
 PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int lanes, const int32_t* active,
                                                       const uint32_t* instance_index, const uint32_t* primitive,
                                                       const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
@@ -185,7 +186,25 @@ PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int la
     if (instance_index[i] != shared) return false;
     on = static_cast<__mmask16>(on | (1u << i));
   }
-  if (on == 0) return false;
+  if (on == 0) {  // no hit (sky): every lane the unit triangle
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) {
+        _mm512_storeu_ps(out.vertex_position[k][c], _mm512_set1_ps(k > 0 && c == k - 1 ? 1.0f : 0.0f));
+        _mm512_storeu_ps(out.vertex_normal[k][c], _mm512_setzero_ps());
+      }
+      _mm512_storeu_ps(out.barycentric[k], _mm512_set1_ps(k == 0 ? 1.0f : 0.0f));
+      _mm512_storeu_ps(g.dir[k], _mm512_set1_ps(k == 2 ? -1.0f : 0.0f));
+    }
+    for (int set = 0; set < 2; ++set) {
+      for (int c = 0; c < 2; ++c) _mm512_storeu_ps(out.uv[set][c], _mm512_setzero_ps());
+    }
+    for (uint32_t* ids : {out.instance, out.mesh, out.primitive, out.material, out.object,
+                          reinterpret_cast<uint32_t*>(g.has_normals), reinterpret_cast<uint32_t*>(g.flips),
+                          reinterpret_cast<uint32_t*>(g.double_sided)}) {
+      _mm512_storeu_si512(ids, _mm512_setzero_si512());
+    }
+    return true;
+  }
   const Instance& instance = scene.instances[shared];
   const Mesh& mesh = scene.meshes[instance.mesh];
   // Gathers address by 32-bit signed element offsets.

@@ -181,7 +181,8 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   // make_surface_points' AVX-512 form gathers a packet on one untransformed instance with vector gathers and
   // falls back to the lane-by-lane gather otherwise; its records must be the baseline's, bit for bit, in every
   // lane (inactive ones included): packets on one sphere with normals and both uv sets, on a mesh without
-  // normals, on a double-sided plane seen from both sides, of 8 lanes, and across instances (the fallback).
+  // normals, on a double-sided plane seen from both sides, of 8 lanes, across instances (the fallback), and
+  // without any hit (a packet of sky: every lane the unit triangle).
   if (!isa_supported(Isa::avx512)) GTEST_SKIP() << "this CPU has no AVX-512";
   Scene scene;
   scene.materials.push_back(test::plain_material(Color(0.5f)));
@@ -200,14 +201,14 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   ASSERT_FALSE(scene.meshes[0].uvs[0].empty());
   int compared = 0;
   for (int lanes : {kMaxLanes, 8, 1}) {
-    for (uint32_t case_index = 0; case_index < 5; ++case_index) {
+    for (uint32_t case_index = 0; case_index < 6; ++case_index) {
       int32_t active[kMaxLanes];
       uint32_t instance[kMaxLanes], primitive[kMaxLanes];
       Vec2 bary[kMaxLanes];
       Vec3 direction[kMaxLanes];
       for (int i = 0; i < kMaxLanes; ++i) {
         const uint32_t lane = static_cast<uint32_t>(i);
-        active[i] = (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;
+        active[i] = case_index == 5 || (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;  // case 5: no hit
         instance[i] = case_index < 4 ? case_index : lane % 4;  // case 4 mixes the instances
         const size_t triangles = scene.meshes[scene.instances[instance[i]].mesh].triangle_count();
         primitive[i] = static_cast<uint32_t>((37u * lane + 11u * case_index) % triangles);
@@ -223,7 +224,7 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 15);
+  EXPECT_EQ(compared, 18);
 }
 
 }  // namespace
