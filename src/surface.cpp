@@ -171,6 +171,33 @@ PHONGRT_TARGET_AVX512 inline void store_lanes(__mmask16 on, uint32_t* to, __m512
   _mm512_storeu_si512(to, _mm512_maskz_mov_epi32(on, ids));
 }
 
+// Rows of three 32-bit values, lane i's at base + 3·index[i], as the arrays of their first, second and third
+// values: one 12-byte masked load per lane (nothing read past the row) and a 4×4 transpose per 128-bit block.
+// On Zen 5 that takes a third of the time of three 16-lane gathers (17 against 50 ns for nine rows' worth).
+PHONGRT_TARGET_AVX512 inline __m128 load_row3(const float* values, uint32_t index) {
+  return _mm_maskz_loadu_ps(0x7, values + 3 * static_cast<size_t>(index));
+}
+
+PHONGRT_TARGET_AVX512 inline void load_rows3(const void* base, const uint32_t* index, __m512 (&columns)[3]) {
+  const auto* values = static_cast<const float*>(base);
+  __m512 slot[4];  // block b of slot[a]: lane 4b + a's row
+  for (int a = 0; a < 4; ++a) {
+    const __m512 low = _mm512_insertf32x4(_mm512_zextps128_ps512(load_row3(values, index[a])),
+                                          load_row3(values, index[4 + a]), 1);
+    slot[a] = _mm512_insertf32x4(_mm512_insertf32x4(low, load_row3(values, index[8 + a]), 2),
+                                 load_row3(values, index[12 + a]), 3);
+  }
+  // Per block: (x0 x1 y0 y1), (z0 z1 w0 w1) from slots 0 and 1, the same of 2 and 3, then pairs of pairs.
+  // (The masked forms: g++ 12 warns of an uninitialised value inside the unmasked ones, GCC bug 105593.)
+  const __m512d xy01 = _mm512_castps_pd(_mm512_maskz_unpacklo_ps(0xffff, slot[0], slot[1]));
+  const __m512d zw01 = _mm512_castps_pd(_mm512_maskz_unpackhi_ps(0xffff, slot[0], slot[1]));
+  const __m512d xy23 = _mm512_castps_pd(_mm512_maskz_unpacklo_ps(0xffff, slot[2], slot[3]));
+  const __m512d zw23 = _mm512_castps_pd(_mm512_maskz_unpackhi_ps(0xffff, slot[2], slot[3]));
+  columns[0] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, xy01, xy23));
+  columns[1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(0xff, xy01, xy23));
+  columns[2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, zw01, zw23));
+}
+
 // gather_lanes() for a packet whose active lanes all hit one untransformed instance (packets mostly do), with
 // AVX-512 gathers, or that has no active lane (sky), with stores: the same values in the same places. Returns
 // false, writing nothing, for any other packet.
@@ -207,29 +234,28 @@ PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int la
   }
   const Instance& instance = scene.instances[shared];
   const Mesh& mesh = scene.meshes[instance.mesh];
-  // Gathers address by 32-bit signed element offsets.
+  // The uvs' gathers address by 32-bit signed element offsets.
   constexpr size_t kMaxOffset = size_t(1) << 31;
-  if (!instance.identity || mesh.indices.size() >= kMaxOffset || 3 * mesh.positions.size() >= kMaxOffset ||
-      3 * mesh.normals.size() >= kMaxOffset || 2 * mesh.uvs[0].size() >= kMaxOffset ||
-      2 * mesh.uvs[1].size() >= kMaxOffset) {
-    return false;
-  }
-  const __m512i row = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(on, primitive), broadcast(3));
+  if (!instance.identity || 2 * mesh.uvs[0].size() >= kMaxOffset || 2 * mesh.uvs[1].size() >= kMaxOffset) return false;
+  // The triangles' index rows (inactive lanes read triangle 0's, then take vertex 0), then their vertices.
+  uint32_t lane_primitive[kMaxLanes], lane_vertex[3][kMaxLanes];
+  _mm512_storeu_si512(lane_primitive, _mm512_maskz_loadu_epi32(on, primitive));
+  __m512 rows[3];
+  load_rows3(mesh.indices.data(), lane_primitive, rows);
   __m512i vertex[3];  // the triangle's vertex indices
   for (int k = 0; k < 3; ++k) {
-    vertex[k] = _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), on, _mm512_add_epi32(row, broadcast(k)),
-                                            mesh.indices.data(), 4);
+    vertex[k] = _mm512_maskz_mov_epi32(on, _mm512_castps_si512(rows[k]));
+    _mm512_storeu_si512(lane_vertex[k], vertex[k]);
   }
   const bool has_normals = !mesh.normals.empty();
   for (int k = 0; k < 3; ++k) {
-    const __m512i v3 = _mm512_mullo_epi32(vertex[k], broadcast(3));
+    __m512 position[3], normal[3];
+    load_rows3(mesh.positions.data(), lane_vertex[k], position);
+    if (has_normals) load_rows3(mesh.normals.data(), lane_vertex[k], normal);
     for (int c = 0; c < 3; ++c) {
-      const __m512i at = _mm512_add_epi32(v3, broadcast(c));
       const __m512 unit = _mm512_set1_ps(k > 0 && c == k - 1 ? 1.0f : 0.0f);
-      _mm512_storeu_ps(out.vertex_position[k][c], _mm512_mask_i32gather_ps(unit, on, at, mesh.positions.data(), 4));
-      _mm512_storeu_ps(out.vertex_normal[k][c],
-                       has_normals ? _mm512_mask_i32gather_ps(_mm512_setzero_ps(), on, at, mesh.normals.data(), 4)
-                                   : _mm512_setzero_ps());
+      _mm512_storeu_ps(out.vertex_position[k][c], _mm512_mask_blend_ps(on, unit, position[c]));
+      _mm512_storeu_ps(out.vertex_normal[k][c], has_normals ? _mm512_maskz_mov_ps(on, normal[c]) : _mm512_setzero_ps());
     }
   }
   for (int i = 0; i < kMaxLanes; ++i) {
