@@ -204,7 +204,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
                         (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
       const bool covered = batch.active.lanes[lane] != 0;
-      scratch.beauty[tp] += covered ? Vec4(shaded.color[lane], 1.0f) : Vec4(job.background, 0.0f);
+      scratch.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
     }
     for (int lane = 0; layers && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
@@ -212,9 +212,9 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
       const bool covered = batch.active.lanes[lane] != 0;
       if (covered) {
-        if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient[lane];
-        if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission[lane];
-        if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo[lane];
+        if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
+        if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
+        if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
         for (size_t l = 0; per_light && l < lights; ++l) {
           const LightResult& r = shaded.lights[l * W + lane];
           const size_t lp = l * tile_stride + tp;

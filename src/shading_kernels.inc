@@ -228,9 +228,12 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
   }
   for (int lane = 0; lane < W; ++lane) {
     if (!batch.active.lanes[lane]) continue;
-    const Color occluded_ambient = out.ambient[lane] * (open[lane] / static_cast<float>(options.ao_samples));
-    out.color[lane] += occluded_ambient - out.ambient[lane];
-    out.ambient[lane] = occluded_ambient;
+    const float share = open[lane] / static_cast<float>(options.ao_samples);
+    for (int c = 0; c < 3; ++c) {
+      const float occluded_ambient = out.ambient[c][lane] * share;
+      out.color[c][lane] += occluded_ambient - out.ambient[c][lane];
+      out.ambient[c][lane] = occluded_ambient;
+    }
   }
 }
 
@@ -255,28 +258,47 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   // Materials, once per lane: ambient and emission are unlit terms. A lane with the untextured material of
   // the lane before takes that lane's values (the same function of the same inputs), kept in locals.
   MaterialLanes materials{};  // (inactive lanes: read, then discarded by prepare_evaluations)
-  uint32_t uniform_material = kNoId;  // the previous lane's material, when untextured
   ReflectionParams params;
   Color ambient(0.0f), emission(0.0f), albedo(0.0f);
-  for (int lane = 0; lane < W; ++lane) {
-    if (!active[lane]) continue;
-    const uint32_t material_index = surface.material[lane];
-    if (material_index != uniform_material) {
-      const Material& material = scene.materials[material_index];
-      uniform_material = is_uniform(material) ? material_index : kNoId;
-      const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
-                          Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
-      const MaterialSample sample = evaluate_material(material, scene.textures, uv);
-      reflection_params(material, sample, options, params);
-      ambient = ambient_reflection(sample.ka, ambient_light, options.normalization);
-      emission = sample.emission;
-      albedo = sample.albedo;
-    }
+  const auto evaluate = [&](const Material& material, int lane) {
+    const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
+                        Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
+    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
+    reflection_params(material, sample, options, params);
+    ambient = ambient_reflection(sample.ka, ambient_light, options.normalization);
+    emission = sample.emission;
+    albedo = sample.albedo;
+  };
+  const auto put = [&](int lane) {  // lane `lane` of the terms from the locals
     set_material(materials, lane, params);
-    out.ambient[lane] = ambient;
-    out.emission[lane] = emission;
-    out.albedo[lane] = albedo;
-    out.color[lane] = ambient + emission;
+    for (int c = 0; c < 3; ++c) {
+      out.ambient[c][lane] = ambient[c];
+      out.emission[c][lane] = emission[c];
+      out.albedo[c][lane] = albedo[c];
+      out.color[c][lane] = ambient[c] + emission[c];
+    }
+  };
+  // Packets mostly lie on one untextured material: then it is evaluated once and every lane is filled at once.
+  int first = 0;
+  while (!active[first]) ++first;
+  const uint32_t first_material = surface.material[first];
+  bool one_material = is_uniform(scene.materials[first_material]);
+  for (int lane = 0; lane < W; ++lane) one_material &= !active[lane] | (surface.material[lane] == first_material);
+  if (one_material) {
+    evaluate(scene.materials[first_material], first);
+    for (int lane = 0; lane < W; ++lane) put(lane);
+  } else {
+    uint32_t uniform_material = kNoId;  // the previous lane's material, when untextured
+    for (int lane = 0; lane < W; ++lane) {
+      if (!active[lane]) continue;
+      const uint32_t material_index = surface.material[lane];
+      if (material_index != uniform_material) {
+        const Material& material = scene.materials[material_index];
+        uniform_material = is_uniform(material) ? material_index : kNoId;
+        evaluate(material, lane);
+      }
+      put(lane);
+    }
   }
 
   if (options.ao_samples > 0) occlude_ambient(context, batch, out, shadow_rays);
@@ -396,10 +418,12 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           r.visibility[lane] *= weight;
         }
       }
+      #pragma omp simd
       for (int lane = 0; lane < W; ++lane) {
-        const Color term(r.diffuse[0][lane] + r.specular[0][lane], r.diffuse[1][lane] + r.specular[1][lane],
-                         r.diffuse[2][lane] + r.specular[2][lane]);
-        if (active[lane]) out.color[lane] += term;
+        for (int c = 0; c < 3; ++c) {
+          const float sum = out.color[c][lane] + (r.diffuse[c][lane] + r.specular[c][lane]);
+          out.color[c][lane] = active[lane] ? sum : out.color[c][lane];
+        }
       }
     }
     if (out.lights) {

@@ -130,14 +130,20 @@ struct ShadingBatch {
   uint32_t sample_index[W];   ///< which pixel sample (shadow patterns continue across samples)
 };
 
-/// Shaded values of one packet. `lights` (optional) receives [light · W + lane] entries.
+/// Shaded values of one packet, structure of arrays ([channel][lane]), so that shading writes whole lanes at once.
+/// `lights` (optional) receives [light · W + lane] entries.
 template <int W>
 struct ShadedBatch {
-  Color color[W];      ///< ambient + emission + Σ lights
-  Color ambient[W];
-  Color emission[W];
-  Color albedo[W];
+  float color[3][W];     ///< ambient + emission + Σ lights
+  float ambient[3][W];
+  float emission[3][W];
+  float albedo[3][W];
   LightResult* lights = nullptr;
+
+  Color color_at(int lane) const { return {color[0][lane], color[1][lane], color[2][lane]}; }
+  Color ambient_at(int lane) const { return {ambient[0][lane], ambient[1][lane], ambient[2][lane]}; }
+  Color emission_at(int lane) const { return {emission[0][lane], emission[1][lane], emission[2][lane]}; }
+  Color albedo_at(int lane) const { return {albedo[0][lane], albedo[1][lane], albedo[2][lane]}; }
 };
 
 /// Everything shading reads that does not change during a render.
@@ -151,7 +157,8 @@ struct ShadingContext {
   bool find_occluders = false;     ///< closest-hit shadow queries, to name the occluder
 };
 
-/// Shades the active lanes of a packet; inactive lanes are left untouched.
+/// Shades the active lanes of a packet. Inactive lanes of `out` hold unspecified values (a packet on one
+/// untextured material is filled whole); its `lights` entries of inactive lanes are left untouched.
 template <int W>
 void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
                   uint64_t& shadow_rays);
