@@ -205,14 +205,11 @@ PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int la
                                                       const uint32_t* instance_index, const uint32_t* primitive,
                                                       const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
                                                       GatheredLanes& g) {
-  uint32_t shared = kNoId;
-  __mmask16 on = 0;
-  for (int i = 0; i < lanes; ++i) {
-    if (!active[i]) continue;
-    if (shared == kNoId) shared = instance_index[i];
-    if (instance_index[i] != shared) return false;
-    on = static_cast<__mmask16>(on | (1u << i));
-  }
+  const auto in_range = static_cast<__mmask16>(lanes >= kMaxLanes ? 0xffffu : (1u << lanes) - 1u);
+  const __mmask16 on = _mm512_mask_cmpneq_epi32_mask(in_range, _mm512_maskz_loadu_epi32(in_range, active),
+                                                     _mm512_setzero_si512());
+  const uint32_t shared = on ? instance_index[__builtin_ctz(on)] : kNoId;
+  if (_mm512_mask_cmpneq_epi32_mask(on, _mm512_maskz_loadu_epi32(on, instance_index), broadcast(shared))) return false;
   if (on == 0) {  // no hit (sky): every lane the unit triangle
     for (int k = 0; k < 3; ++k) {
       for (int c = 0; c < 3; ++c) {
@@ -258,11 +255,36 @@ PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int la
       _mm512_storeu_ps(out.vertex_normal[k][c], has_normals ? _mm512_maskz_mov_ps(on, normal[c]) : _mm512_setzero_ps());
     }
   }
-  for (int i = 0; i < kMaxLanes; ++i) {
-    const bool lane_on = (on >> i) & 1;
-    const Vec3 bi = lane_on ? Vec3(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y) : Vec3(1.0f, 0.0f, 0.0f);
-    const Vec3 d = lane_on ? ray_direction[i] : Vec3(0.0f, 0.0f, -1.0f);
-    for (int k = 0; k < 3; ++k) out.barycentric[k][i] = bi[k], g.dir[k][i] = d[k];
+  if (lanes == kMaxLanes) {  // the lanes' (u, v) and directions, de-interleaved by permutes
+    const auto* uv = reinterpret_cast<const float*>(bary);
+    const auto* xyz = reinterpret_cast<const float*>(ray_direction);
+    const __m512 uv_low = _mm512_loadu_ps(uv), uv_high = _mm512_loadu_ps(uv + 16);
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512 u = _mm512_permutex2var_ps(uv_low, even, uv_high);
+    const __m512 v = _mm512_permutex2var_ps(uv_low, _mm512_add_epi32(even, broadcast(1)), uv_high);
+    const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+    _mm512_storeu_ps(out.barycentric[0], _mm512_mask_blend_ps(on, one, _mm512_sub_ps(_mm512_sub_ps(one, u), v)));
+    _mm512_storeu_ps(out.barycentric[1], _mm512_maskz_mov_ps(on, u));
+    _mm512_storeu_ps(out.barycentric[2], _mm512_maskz_mov_ps(on, v));
+    // Component c of lane i is float 3i + c: from the first two registers where that is below 32, else the third.
+    const __m512 d0 = _mm512_loadu_ps(xyz), d1 = _mm512_loadu_ps(xyz + 16), d2 = _mm512_loadu_ps(xyz + 32);
+    const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    const __m512i thrice = _mm512_add_epi32(_mm512_add_epi32(lane, lane), lane);
+    for (int c = 0; c < 3; ++c) {
+      const __m512i at = _mm512_add_epi32(thrice, broadcast(static_cast<uint32_t>(c)));
+      const __m512 low = _mm512_permutex2var_ps(d0, at, d1);
+      const __mmask16 high = _mm512_cmpge_epi32_mask(at, broadcast(32));
+      const __m512i pick = _mm512_mask_blend_epi32(high, lane, _mm512_sub_epi32(at, broadcast(16)));
+      const __m512 component = _mm512_permutex2var_ps(low, pick, d2);
+      _mm512_storeu_ps(g.dir[c], _mm512_mask_blend_ps(on, c == 2 ? _mm512_set1_ps(-1.0f) : zero, component));
+    }
+  } else {
+    for (int i = 0; i < kMaxLanes; ++i) {
+      const bool lane_on = (on >> i) & 1;
+      const Vec3 bi = lane_on ? Vec3(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y) : Vec3(1.0f, 0.0f, 0.0f);
+      const Vec3 d = lane_on ? ray_direction[i] : Vec3(0.0f, 0.0f, -1.0f);
+      for (int k = 0; k < 3; ++k) out.barycentric[k][i] = bi[k], g.dir[k][i] = d[k];
+    }
   }
   for (int set = 0; set < 2; ++set) {
     for (int c = 0; c < 2; ++c) {
