@@ -198,9 +198,10 @@ PHONGRT_TARGET_AVX512 inline void load_rows3(const void* base, const uint32_t* i
   columns[2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, zw01, zw23));
 }
 
-// gather_lanes() for a packet whose active lanes all hit one untransformed instance (packets mostly do), with
-// AVX-512 gathers, or that has no active lane (sky), with stores: the same values in the same places. Returns
-// false, writing nothing, for any other packet.
+// gather_lanes() in AVX-512 for a packet whose active lanes all hit one untransformed instance (packets mostly
+// do): its index rows, positions and normals by row loads (load_rows3), its barycentrics and directions by
+// permutes, its uvs by 16-lane gathers; or for a packet without an active lane (sky), by stores. The same values
+// in the same places. Returns false, writing nothing, for any other packet.
 PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int lanes, const int32_t* active,
                                                       const uint32_t* instance_index, const uint32_t* primitive,
                                                       const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
