@@ -68,10 +68,13 @@ void set_material(Lanes& to, int lane, const ReflectionParams& params) {
   to.phong_lobe[lane] = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;
 }
 
-// The lanes [0, lanes) of `params` as material lanes.
-MaterialLanes material_lanes(int lanes, const ReflectionParams* params) {
+// The active lanes of [0, lanes) of `params` as material lanes (zeros elsewhere: inactive lanes' params are not
+// read, callers may not have them).
+MaterialLanes material_lanes(int lanes, const int32_t* active, const ReflectionParams* params) {
   MaterialLanes m{};
-  for (int lane = 0; lane < lanes; ++lane) set_material(m, lane, params[lane]);
+  for (int lane = 0; lane < lanes; ++lane) {
+    if (active[lane]) set_material(m, lane, params[lane]);
+  }
   return m;
 }
 

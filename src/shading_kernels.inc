@@ -67,7 +67,7 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& s
 // prepare_evaluations() for lanes whose material terms are given as ReflectionParams.
 void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& sp, const ReflectionParams* lane_params,
                          const Viewer& viewer, ShadingMode mode, EvaluationLanes& ev) {
-  prepare_evaluations(lanes, active, sp, material_lanes(lanes, lane_params), viewer, mode, ev);
+  prepare_evaluations(lanes, active, sp, material_lanes(lanes, active, lane_params), viewer, mode, ev);
 }
 
 // Evaluation point e (of `points`) lit by `sample`: the model with the light's directions (written into `in`),
