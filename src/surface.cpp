@@ -71,6 +71,9 @@ PHONGRT_TARGET_AVX512 void safe_normalize_lanes_avx512(float* x, float* y, float
 }
 #endif
 
+// Component c of vertex k of the unit triangle (0,0,0), (1,0,0), (0,1,0) that inactive lanes hold.
+constexpr float unit_triangle(int k, int c) { return k > 0 && c == k - 1 ? 1.0f : 0.0f; }
+
 // What the gather hands the lane loops besides the records' own arrays.
 struct GatheredLanes {
   float dir[3][kMaxLanes];
@@ -114,7 +117,7 @@ struct GatheredLanes {
   for (int i = 0; i < kMaxLanes; ++i) {
     if (!(i < lanes && active[i])) {  // the unit triangle (0,0,0), (1,0,0), (0,1,0), seen from +Z
       for (int k = 0; k < 3; ++k) {
-        for (int c = 0; c < 3; ++c) p[k][c][i] = k > 0 && c == k - 1 ? 1.0f : 0.0f, n[k][c][i] = 0.0f;
+        for (int c = 0; c < 3; ++c) p[k][c][i] = unit_triangle(k, c), n[k][c][i] = 0.0f;
         b[k][i] = k == 0 ? 1.0f : 0.0f;
         g.dir[k][i] = k == 2 ? -1.0f : 0.0f;
       }
@@ -214,7 +217,7 @@ PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int la
   if (on == 0) {  // no hit (sky): every lane the unit triangle
     for (int k = 0; k < 3; ++k) {
       for (int c = 0; c < 3; ++c) {
-        _mm512_storeu_ps(out.vertex_position[k][c], _mm512_set1_ps(k > 0 && c == k - 1 ? 1.0f : 0.0f));
+        _mm512_storeu_ps(out.vertex_position[k][c], _mm512_set1_ps(unit_triangle(k, c)));
         _mm512_storeu_ps(out.vertex_normal[k][c], _mm512_setzero_ps());
       }
       _mm512_storeu_ps(out.barycentric[k], _mm512_set1_ps(k == 0 ? 1.0f : 0.0f));
@@ -251,7 +254,7 @@ PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int la
     load_rows3(mesh.positions.data(), lane_vertex[k], position);
     if (has_normals) load_rows3(mesh.normals.data(), lane_vertex[k], normal);
     for (int c = 0; c < 3; ++c) {
-      const __m512 unit = _mm512_set1_ps(k > 0 && c == k - 1 ? 1.0f : 0.0f);
+      const __m512 unit = _mm512_set1_ps(unit_triangle(k, c));
       _mm512_storeu_ps(out.vertex_position[k][c], _mm512_mask_blend_ps(on, unit, position[c]));
       _mm512_storeu_ps(out.vertex_normal[k][c], has_normals ? _mm512_maskz_mov_ps(on, normal[c]) : _mm512_setzero_ps());
     }

@@ -178,8 +178,9 @@ TEST(Surface, EveryLaneOfAPacketIsTheRecordOfItsHitAlone) {
 }
 
 TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
-  // make_surface_points' AVX-512 form gathers a packet on one untransformed instance with vector gathers and
-  // falls back to the lane-by-lane gather otherwise; its records must be the baseline's, bit for bit, in every
+  // make_surface_points' AVX-512 form loads a packet on one untransformed instance with vector row loads,
+  // permutes and gathers, writes a packet without hits with vector stores, and falls back to the lane-by-lane
+  // gather otherwise; its records must be the baseline's, bit for bit, in every
   // lane (inactive ones included): packets on one sphere with normals and both uv sets, on a mesh without
   // normals, on a double-sided plane seen from both sides, of 8 lanes, across instances (the fallback), and
   // without any hit (a packet of sky: every lane the unit triangle).
