@@ -206,7 +206,10 @@ void write_image(const std::string& path, const Film& film, const OutputOptions&
 }
 
 Image read_image(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
+  // Pixels as stored: OpenImageIO would otherwise premultiply the colour of straight-alpha files (PNG) by alpha.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) throw Error(path, "", "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {

@@ -33,7 +33,12 @@ std::string name_for_bytes(std::span<const uint8_t> b) {
 
 std::unique_ptr<OIIO::ImageInput> open_input(const std::string& label, const std::string& filename,
                                              OIIO::Filesystem::IOProxy* proxy) {
-  auto in = OIIO::ImageInput::open(filename, nullptr, proxy);
+  // Texels as stored: PNG (and glTF) alpha is straight, and OpenImageIO would otherwise premultiply the colour by it.
+  // (With a configuration, OpenImageIO 2.4 takes the proxy from it: the argument alone is not used.)
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  if (proxy) config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+  auto in = OIIO::ImageInput::open(filename, &config, proxy);
   if (!in) throw Error(label, "", "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {

@@ -2,6 +2,7 @@
 // that leave nothing behind on failure.
 #include "phongrt/error.h"
 #include "phongrt/image_io.h"
+#include "test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -63,6 +64,23 @@ TEST(ImageIo, PngRoundTripIsSrgbEncodedAndClamped) {
   EXPECT_EQ(image.at(0, 7, 1), 1.0f);
   for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename(), "out.png");
   fs::remove_all(dir);
+}
+
+TEST(ImageIo, ReadKeepsStraightAlphaAsStored) {
+  // A reference image with alpha (a GPU capture, say) is compared as stored: PNG alpha is straight, so the
+  // colour must not come back premultiplied (texel 0 would read half its colour, texel 1 none).
+  namespace fs = std::filesystem;
+  const fs::path path = fs::temp_directory_path() / ("phongrt_read_alpha_" + std::to_string(::getpid()) + ".png");
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(test::kStraightAlphaPng.data()),
+                                              static_cast<std::streamsize>(test::kStraightAlphaPng.size()));
+  const Image image = read_image(path.string());
+  fs::remove(path);
+  ASSERT_EQ(image.channels, 4);
+  EXPECT_NEAR(image.at(0, 0, 0), 1.0f, 1e-6f);
+  EXPECT_NEAR(image.at(0, 0, 1), 200.0f / 255.0f, 1e-6f);
+  EXPECT_NEAR(image.at(0, 0, 3), 128.0f / 255.0f, 1e-6f);
+  EXPECT_NEAR(image.at(1, 0, 2), 160.0f / 255.0f, 1e-6f);
+  EXPECT_EQ(image.at(1, 0, 3), 0.0f);
 }
 
 TEST(ImageIo, ExrKeepsLinearUnclampedValuesAndNamedLayers) {

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -80,6 +81,56 @@ TEST(SceneLoad, TextureDecodesFromMemoryAndFileAlike) {
   EXPECT_EQ(probe_texture(bytes, "memory").width, 3);
   EXPECT_THROW(decode_texture(std::vector<uint8_t>{1, 2, 3}, "junk", true), Error);
   fs::remove(path);
+}
+
+TEST(SceneLoad, TextureKeepsStraightAlpha) {
+  // The colour is what the file stores, whatever the alpha: premultiplying would give texel 0 half its colour
+  // and texel 1 none (glTF's base-colour alpha, like PNG's, is straight).
+  const Texture linear = decode_texture(test::kStraightAlphaPng, "straight", false);
+  ASSERT_EQ(linear.width, 2);
+  ASSERT_EQ(linear.height, 1);
+  const float tolerance = 1e-6f;
+  EXPECT_NEAR(linear.texels[0].r, 1.0f, tolerance);
+  EXPECT_NEAR(linear.texels[0].g, 200.0f / 255.0f, tolerance);
+  EXPECT_NEAR(linear.texels[0].b, 100.0f / 255.0f, tolerance);
+  EXPECT_NEAR(linear.texels[0].a, 128.0f / 255.0f, tolerance);
+  EXPECT_NEAR(linear.texels[1].r, 40.0f / 255.0f, tolerance);
+  EXPECT_NEAR(linear.texels[1].g, 80.0f / 255.0f, tolerance);
+  EXPECT_NEAR(linear.texels[1].b, 160.0f / 255.0f, tolerance);
+  EXPECT_EQ(linear.texels[1].a, 0.0f);
+  // sRGB-encoded colour decodes by the sRGB curve, ((c + 0.055) / 1.055)^2.4 above 0.04045; alpha stays linear.
+  const Texture srgb = decode_texture(test::kStraightAlphaPng, "straight", true);
+  const auto curve = [](float c) { return std::pow((c + 0.055f) / 1.055f, 2.4f); };
+  EXPECT_NEAR(srgb.texels[0].r, 1.0f, 1e-5f);
+  EXPECT_NEAR(srgb.texels[0].g, curve(200.0f / 255.0f), 1e-5f);
+  EXPECT_NEAR(srgb.texels[1].b, curve(160.0f / 255.0f), 1e-5f);
+  EXPECT_NEAR(srgb.texels[0].a, 128.0f / 255.0f, tolerance);
+  // From a file: the same texels.
+  namespace fs = std::filesystem;
+  const fs::path path = fs::temp_directory_path() / ("phongrt_alpha_" + std::to_string(::getpid()) + ".png");
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(test::kStraightAlphaPng.data()),
+                                              static_cast<std::streamsize>(test::kStraightAlphaPng.size()));
+  EXPECT_EQ(load_texture(path.string(), false).texels, linear.texels);
+  fs::remove(path);
+}
+
+TEST(SceneLoad, ErrorsReadOnOneLine) {
+  // A library's multi-line report (OpenImageIO's, one line per layer) keeps its distinct lines, joined by "; ";
+  // control characters in a hostile file name are escaped.
+  const Error error("scene\nname.gltf", "images[0]", "cannot decode image: read error\nPNG read error\n\nPNG read error\n");
+  EXPECT_STREQ(error.what(), "scene\\x0aname.gltf: images[0]: cannot decode image: read error; PNG read error");
+  EXPECT_EQ(error.message(), "cannot decode image: read error; PNG read error");
+  EXPECT_EQ(error.file(), "scene\nname.gltf");  // the name itself is kept
+  // A corrupt embedded texture: its error is one line too.
+  std::vector<uint8_t> corrupt = test::kStraightAlphaPng;
+  corrupt[45] ^= 0xff;  // inside IDAT's compressed data
+  try {
+    decode_texture(corrupt, "corrupt", false);
+    ADD_FAILURE() << "a corrupt PNG decoded";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("corrupt: ", 0), 0u) << e.what();
+  }
 }
 
 TEST(SceneLoad, DispatchesByExtension) {

@@ -12,7 +12,8 @@ enum class ErrorKind { input, output };
 
 class Error : public std::runtime_error {
  public:
-  /// `file` may be empty (an option, not a file, is at fault); `location` may be empty too.
+  /// `file` may be empty (an option, not a file, is at fault); `location` may be empty too. A multi-line `message`
+  /// (a library's report) is kept as its distinct lines joined by "; ", so what() is always one line.
   Error(std::string file, std::string location, std::string message, ErrorKind kind = ErrorKind::input);
 
   const std::string& file() const { return file_; }
