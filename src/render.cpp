@@ -71,6 +71,38 @@ void fill_prefix(std::vector<T>& v, size_t n, T value) {
   if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
 }
 
+// Asks for the cache lines of the film's rows [ya, yb) × [x0, x1) in every layer, for writing. The tile kernel asks
+// for a block row's lines while it shades the block row before: the film is written in short runs of many
+// layers and rows at once, more streams than the hardware prefetcher follows, and each would otherwise wait
+// for its line.
+template <typename T>
+void prefetch_rows(const std::vector<T>& layer, size_t layers, size_t pixels, size_t width, int x0, int x1, int ya,
+                   int yb) {
+  if (layer.empty()) return;
+  for (size_t l = 0; l < layers; ++l) {
+    for (int y = ya; y < yb; ++y) {
+      const T* row = layer.data() + l * pixels + static_cast<size_t>(y) * width;
+      const auto end = reinterpret_cast<uintptr_t>(row + x1);
+      for (auto line = reinterpret_cast<uintptr_t>(row + x0) & ~uintptr_t(63); line < end; line += 64) {
+        __builtin_prefetch(reinterpret_cast<const void*>(line), 1, 2);
+      }
+    }
+  }
+}
+
+void prefetch_film_rows(const Film& film, int x0, int x1, int ya, int yb) {
+  const size_t pixels = film.pixel_count(), width = static_cast<size_t>(film.width);
+  const auto rows = [&](const auto& layer, size_t layers = 1) {
+    prefetch_rows(layer, layers, pixels, width, x0, x1, ya, yb);
+  };
+  rows(film.beauty);
+  rows(film.ambient), rows(film.emission), rows(film.normal), rows(film.position), rows(film.albedo);
+  rows(film.depth);
+  rows(film.object_id), rows(film.primitive_id), rows(film.material_id);
+  rows(film.light_diffuse, film.light_count), rows(film.light_specular, film.light_count);
+  rows(film.light_visibility, film.light_count), rows(film.light_occluder, film.light_count);
+}
+
 }  // namespace
 }  // namespace phongrt
 
