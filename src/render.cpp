@@ -103,6 +103,53 @@ void prefetch_film_rows(const Film& film, int x0, int x1, int ya, int yb) {
   rows(film.light_visibility, film.light_count), rows(film.light_occluder, film.light_count);
 }
 
+// Four lanes' (x, y, z), one register per component, as the twelve floats of four Vec3 in a row (SSE2 shuffles).
+void store_vec3x4(float* out, __m128 x, __m128 y, __m128 z) {
+  const __m128 xy_low = _mm_unpacklo_ps(x, y), xy_high = _mm_unpackhi_ps(x, y);  // x0 y0 x1 y1, x2 y2 x3 y3
+  const __m128 z0x1 = _mm_shuffle_ps(z, x, _MM_SHUFFLE(1, 1, 0, 0));              // z0 z0 x1 x1
+  const __m128 y1z1 = _mm_shuffle_ps(y, z, _MM_SHUFFLE(1, 1, 1, 1));              // y1 y1 z1 z1
+  const __m128 z2x3 = _mm_shuffle_ps(z, xy_high, _MM_SHUFFLE(3, 2, 3, 2));        // z2 z3 x3 y3
+  _mm_storeu_ps(out, _mm_shuffle_ps(xy_low, z0x1, _MM_SHUFFLE(2, 0, 1, 0)));      // x0 y0 z0 x1
+  _mm_storeu_ps(out + 4, _mm_shuffle_ps(y1z1, xy_high, _MM_SHUFFLE(1, 0, 2, 0)));  // y1 z1 x2 y2
+  _mm_storeu_ps(out + 8, _mm_shuffle_ps(z2x3, z2x3, _MM_SHUFFLE(1, 3, 2, 0)));     // z2 x3 y3 z3
+}
+
+// The data AOVs of a packet whose lanes are a whole block of pixels at one sample per pixel (each lane is its
+// pixel's only sample): a row of four pixels per store. Lane 4r + j is the pixel `corner` + r rows + j; lanes
+// that hit nothing get what the lane-by-lane path gives them (zero normal and position, infinite depth, no ids).
+template <int W>
+void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth) {
+  constexpr int BW = 4;
+  const AovSet aovs = film.aovs;
+  const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
+  for (int r = 0; r < W / BW; ++r) {
+    const size_t p = corner + static_cast<size_t>(r) * film.width;
+    const int lane = BW * r;
+    const __m128i on = _mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane));
+    const __m128 on_ps = _mm_castsi128_ps(on);
+    const auto pick = [&](const float* v, __m128 otherwise) {  // on ? v : otherwise, exactly
+      return _mm_or_ps(_mm_and_ps(on_ps, _mm_loadu_ps(v + lane)), _mm_andnot_ps(on_ps, otherwise));
+    };
+    const auto pick_id = [&](const uint32_t* v) {
+      return _mm_or_si128(_mm_and_si128(on, _mm_loadu_si128(reinterpret_cast<const __m128i*>(v + lane))),
+                          _mm_andnot_si128(on, none));
+    };
+    const auto vec3 = [&](std::vector<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
+      store_vec3x4(&layer[p].x, pick(v[0], zero), pick(v[1], zero), pick(v[2], zero));
+    };
+    const auto id = [&](std::vector<uint32_t>& layer, const uint32_t* v) {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(&layer[p]), pick_id(v));
+    };
+    if (aovs.has(Aov::normal)) vec3(film.normal, s.shading_normal);
+    if (aovs.has(Aov::position)) vec3(film.position, s.position);
+    if (aovs.has(Aov::depth)) _mm_storeu_ps(&film.depth[p], pick(depth, far));
+    if (aovs.has(Aov::object_id)) id(film.object_id, s.object);
+    if (aovs.has(Aov::primitive_id)) id(film.primitive_id, s.primitive);
+    if (aovs.has(Aov::material_id)) id(film.material_id, s.material);
+  }
+}
+
 }  // namespace
 }  // namespace phongrt
 

@@ -212,6 +212,9 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       const bool covered = batch.active.lanes[lane] != 0;
       scratch.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
     }
+    // A whole block at one sample per pixel writes its data AOVs four pixels at a time, after the loop.
+    const bool block_data = data_aovs && spp == 1 && t.pixel_x[0] + BW <= static_cast<uint32_t>(x1) &&
+                            t.pixel_y[0] + BH <= static_cast<uint32_t>(y1);
     for (int lane = 0; layers && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
@@ -234,7 +237,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
         }
       }
       // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
-      if (!data_aovs) continue;
+      if (!data_aovs || block_data) continue;
       const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
       if (d < scratch.centre_distance[tp]) {
         scratch.centre_distance[tp] = d;
@@ -248,6 +251,10 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
         if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
         if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
       }
+    }
+    if (block_data) {
+      write_data_block<W>(film, film.index(static_cast<int>(t.pixel_x[0]), static_cast<int>(t.pixel_y[0])),
+                          batch.surface, batch.active.lanes, depth);
     }
   }
 
