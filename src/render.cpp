@@ -104,14 +104,60 @@ void prefetch_film_rows(const Film& film, int x0, int x1, int ya, int yb) {
 }
 
 // Four lanes' (x, y, z), one register per component, as the twelve floats of four Vec3 in a row (SSE2 shuffles).
-void store_vec3x4(float* out, __m128 x, __m128 y, __m128 z) {
+void interleave_vec3x4(__m128 x, __m128 y, __m128 z, __m128 (&out)[3]) {
   const __m128 xy_low = _mm_unpacklo_ps(x, y), xy_high = _mm_unpackhi_ps(x, y);  // x0 y0 x1 y1, x2 y2 x3 y3
   const __m128 z0x1 = _mm_shuffle_ps(z, x, _MM_SHUFFLE(1, 1, 0, 0));              // z0 z0 x1 x1
   const __m128 y1z1 = _mm_shuffle_ps(y, z, _MM_SHUFFLE(1, 1, 1, 1));              // y1 y1 z1 z1
   const __m128 z2x3 = _mm_shuffle_ps(z, xy_high, _MM_SHUFFLE(3, 2, 3, 2));        // z2 z3 x3 y3
-  _mm_storeu_ps(out, _mm_shuffle_ps(xy_low, z0x1, _MM_SHUFFLE(2, 0, 1, 0)));      // x0 y0 z0 x1
-  _mm_storeu_ps(out + 4, _mm_shuffle_ps(y1z1, xy_high, _MM_SHUFFLE(1, 0, 2, 0)));  // y1 z1 x2 y2
-  _mm_storeu_ps(out + 8, _mm_shuffle_ps(z2x3, z2x3, _MM_SHUFFLE(1, 3, 2, 0)));     // z2 x3 y3 z3
+  out[0] = _mm_shuffle_ps(xy_low, z0x1, _MM_SHUFFLE(2, 0, 1, 0));                 // x0 y0 z0 x1
+  out[1] = _mm_shuffle_ps(y1z1, xy_high, _MM_SHUFFLE(1, 0, 2, 0));                // y1 z1 x2 y2
+  out[2] = _mm_shuffle_ps(z2x3, z2x3, _MM_SHUFFLE(1, 3, 2, 0));                   // z2 x3 y3 z3
+}
+
+void store_vec3x4(float* out, __m128 x, __m128 y, __m128 z) {
+  __m128 rows[3];
+  interleave_vec3x4(x, y, z, rows);
+  for (int i = 0; i < 3; ++i) _mm_storeu_ps(out + 4 * i, rows[i]);
+}
+
+// on ? a : b, lane by lane, exactly (SSE2).
+__m128 select_ps(__m128 on, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(on, a), _mm_andnot_ps(on, b)); }
+
+// The tile sums of a packet whose lanes are a whole block of pixels (lane 4r + j is the tile pixel `corner` + r
+// rows + j): the beauty, and the ambient, emission and albedo where the film has them, a row of four pixels per
+// operation (SSE2). The same additions as lane by lane: sum + (hit ? colour : background) for the beauty, sum +
+// value where a lane hit for the others.
+template <int W>
+void add_block_sums(Scratch& scratch, size_t corner, size_t tile_w, const ShadedBatch<W>& shaded,
+                    const int32_t* covered, Color background) {
+  constexpr int BW = 4;
+  const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+  for (int r = 0; r < W / BW; ++r) {
+    const size_t p = corner + static_cast<size_t>(r) * tile_w;
+    const int lane = BW * r;
+    const __m128 on = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane)));
+    __m128 c[4];
+    for (int k = 0; k < 3; ++k) c[k] = select_ps(on, _mm_loadu_ps(shaded.color[k] + lane), _mm_set1_ps(background[k]));
+    c[3] = select_ps(on, one, zero);
+    _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now c[j] is pixel j's (R, G, B, coverage)
+    float* beauty = &scratch.beauty[p].x;
+    for (int j = 0; j < BW; ++j) _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(_mm_loadu_ps(beauty + 4 * j), c[j]));
+    __m128 mask[3];
+    interleave_vec3x4(on, on, on, mask);
+    const auto add = [&](std::vector<Color>& sums, const float (&v)[3][W]) {
+      if (sums.empty()) return;
+      __m128 value[3];
+      interleave_vec3x4(_mm_loadu_ps(v[0] + lane), _mm_loadu_ps(v[1] + lane), _mm_loadu_ps(v[2] + lane), value);
+      float* sum = &sums[p].x;
+      for (int i = 0; i < 3; ++i) {
+        const __m128 before = _mm_loadu_ps(sum + 4 * i);
+        _mm_storeu_ps(sum + 4 * i, select_ps(mask[i], _mm_add_ps(before, value[i]), before));
+      }
+    };
+    add(scratch.ambient, shaded.ambient);
+    add(scratch.emission, shaded.emission);
+    add(scratch.albedo, shaded.albedo);
+  }
 }
 
 // The data AOVs of a packet whose lanes are a whole block of pixels at one sample per pixel (each lane is its

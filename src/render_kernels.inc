@@ -136,7 +136,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
 
   RayPacket<W> packet;
   ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
-  ShadedBatch<W> shaded;
+  ShadedBatch<W> shaded{};  // (lanes that hit nothing are read by the block sums, then discarded)
   shaded.lights = per_light ? scratch.light_results.data() : nullptr;
 
   // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample). Packet k + 2 is
@@ -204,8 +204,14 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
     shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
 
-    // Add the samples to the tile's sums: the beauty, then (when asked for) the other layers.
-    for (int lane = 0; lane < W; ++lane) {
+    // Add the samples to the tile's sums: the beauty, then (when asked for) the other layers. A whole block
+    // inside the tile adds its beauty, ambient, emission and albedo a row of four pixels at a time.
+    const bool whole_block = t.pixel_x[0] + BW <= static_cast<uint32_t>(x1) && t.pixel_y[0] + BH <= static_cast<uint32_t>(y1);
+    if (whole_block) {
+      add_block_sums<W>(scratch, (t.pixel_y[0] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) + (t.pixel_x[0] - static_cast<uint32_t>(x0)),
+                        static_cast<size_t>(tile_w), shaded, batch.active.lanes, job.background);
+    }
+    for (int lane = 0; !whole_block && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
                         (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
@@ -213,17 +219,16 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       scratch.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
     }
     // A whole block at one sample per pixel writes its data AOVs four pixels at a time, after the loop.
-    const bool block_data = data_aovs && spp == 1 && t.pixel_x[0] + BW <= static_cast<uint32_t>(x1) &&
-                            t.pixel_y[0] + BH <= static_cast<uint32_t>(y1);
+    const bool block_data = data_aovs && spp == 1 && whole_block;
     for (int lane = 0; layers && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
       const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
       const bool covered = batch.active.lanes[lane] != 0;
       if (covered) {
-        if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
-        if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
-        if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
+        if (!whole_block && !scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
+        if (!whole_block && !scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
+        if (!whole_block && !scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
         for (size_t l = 0; per_light && l < lights; ++l) {
           const LightResult& r = shaded.lights[l * W + lane];
           const size_t lp = l * tile_stride + tp;
