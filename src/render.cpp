@@ -31,8 +31,18 @@ struct Scratch {
   std::vector<float> light_visibility, occluder_distance;
   std::vector<uint32_t> light_occluder;
   std::vector<float> centre_distance;      // per tile pixel: distance of its data sample to the centre
-  std::vector<LightResult> light_results;  // [light · W + lane]
+  std::vector<LightLanes<8>> light_lanes_8;    // [light]: shade_packet's per-light results, packets of 8
+  std::vector<LightLanes<16>> light_lanes_16;  // the same, packets of 16
   uint64_t primary_rays = 0, shadow_rays = 0;
+
+  template <int W>
+  std::vector<LightLanes<W>>& light_lanes() {
+    if constexpr (W == 8) {
+      return light_lanes_8;
+    } else {
+      return light_lanes_16;
+    }
+  }
 };
 
 Scratch make_scratch(const AovSet& aovs, size_t lights, int tile) {
@@ -50,7 +60,10 @@ Scratch make_scratch(const AovSet& aovs, size_t lights, int tile) {
     s.occluder_distance.resize(n * lights);
   }
   s.centre_distance.resize(n);
-  s.light_results.resize(lights * 16);
+  if (aovs.any_per_light()) {  // value-initialised: the block sums read the entries of lanes that hit nothing
+    s.light_lanes_8.resize(lights);
+    s.light_lanes_16.resize(lights);
+  }
   return s;
 }
 
@@ -124,12 +137,13 @@ void store_vec3x4(float* out, __m128 x, __m128 y, __m128 z) {
 __m128 select_ps(__m128 on, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(on, a), _mm_andnot_ps(on, b)); }
 
 // The tile sums of a packet whose lanes are a whole block of pixels (lane 4r + j is the tile pixel `corner` + r
-// rows + j): the beauty, and the ambient, emission and albedo where the film has them, a row of four pixels per
-// operation (SSE2). The same additions as lane by lane: sum + (hit ? colour : background) for the beauty, sum +
-// value where a lane hit for the others.
+// rows + j): the beauty, and the ambient, emission, albedo and per-light layers where the film has them, a row
+// of four pixels per operation (SSE2). The same operations as lane by lane: sum + (hit ? colour : background)
+// for the beauty, sum + value where a lane hit for the others, and the nearer occluder.
 template <int W>
 void add_block_sums(Scratch& scratch, size_t corner, size_t tile_w, const ShadedBatch<W>& shaded,
-                    const int32_t* covered, Color background) {
+                    const int32_t* covered, Color background, size_t lights) {
+  const size_t stride = scratch.centre_distance.size();  // of the per-light layers
   constexpr int BW = 4;
   const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
   for (int r = 0; r < W / BW; ++r) {
@@ -144,19 +158,41 @@ void add_block_sums(Scratch& scratch, size_t corner, size_t tile_w, const Shaded
     for (int j = 0; j < BW; ++j) _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(_mm_loadu_ps(beauty + 4 * j), c[j]));
     __m128 mask[3];
     interleave_vec3x4(on, on, on, mask);
-    const auto add = [&](std::vector<Color>& sums, const float (&v)[3][W]) {
+    const auto add = [&](std::vector<Color>& sums, const float (&v)[3][W], size_t layer) {
       if (sums.empty()) return;
       __m128 value[3];
       interleave_vec3x4(_mm_loadu_ps(v[0] + lane), _mm_loadu_ps(v[1] + lane), _mm_loadu_ps(v[2] + lane), value);
-      float* sum = &sums[p].x;
+      float* sum = &sums[layer + p].x;
       for (int i = 0; i < 3; ++i) {
         const __m128 before = _mm_loadu_ps(sum + 4 * i);
         _mm_storeu_ps(sum + 4 * i, select_ps(mask[i], _mm_add_ps(before, value[i]), before));
       }
     };
-    add(scratch.ambient, shaded.ambient);
-    add(scratch.emission, shaded.emission);
-    add(scratch.albedo, shaded.albedo);
+    add(scratch.ambient, shaded.ambient, 0);
+    add(scratch.emission, shaded.emission, 0);
+    add(scratch.albedo, shaded.albedo, 0);
+    for (size_t l = 0; shaded.lights && l < lights; ++l) {
+      const LightLanes<W>& light = shaded.lights[l];
+      add(scratch.light_diffuse, light.diffuse, l * stride);
+      add(scratch.light_specular, light.specular, l * stride);
+      if (!scratch.light_visibility.empty()) {
+        float* sum = &scratch.light_visibility[l * stride + p];
+        const __m128 before = _mm_loadu_ps(sum);
+        _mm_storeu_ps(sum, select_ps(on, _mm_add_ps(before, _mm_loadu_ps(light.visibility + lane)), before));
+      }
+      if (!scratch.light_occluder.empty()) {  // hit, blocked, and nearer than the pixel's nearest so far
+        float* nearest = &scratch.occluder_distance[l * stride + p];
+        auto* occluder = reinterpret_cast<__m128i*>(&scratch.light_occluder[l * stride + p]);
+        const __m128 distance = _mm_loadu_ps(light.occluder_distance + lane), before = _mm_loadu_ps(nearest);
+        const __m128i id = _mm_loadu_si128(reinterpret_cast<const __m128i*>(light.occluder + lane));
+        const __m128 blocked = _mm_castsi128_ps(
+            _mm_andnot_si128(_mm_cmpeq_epi32(id, _mm_set1_epi32(static_cast<int>(kNoId))), _mm_set1_epi32(-1)));
+        const __m128 nearer = _mm_and_ps(_mm_and_ps(on, blocked), _mm_cmplt_ps(distance, before));
+        _mm_storeu_ps(nearest, select_ps(nearer, distance, before));
+        _mm_storeu_si128(occluder, _mm_castps_si128(select_ps(nearer, _mm_castsi128_ps(id),
+                                                                   _mm_castsi128_ps(_mm_loadu_si128(occluder)))));
+      }
+    }
   }
 }
 

@@ -137,7 +137,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   RayPacket<W> packet;
   ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
   ShadedBatch<W> shaded{};  // (lanes that hit nothing are read by the block sums, then discarded)
-  shaded.lights = per_light ? scratch.light_results.data() : nullptr;
+  shaded.lights = per_light ? scratch.template light_lanes<W>().data() : nullptr;
 
   // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample). Packet k + 2 is
   // traced, and packet k + 1's vertex data prefetched, before packet k is shaded: the cache misses of the hit
@@ -209,7 +209,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     const bool whole_block = t.pixel_x[0] + BW <= static_cast<uint32_t>(x1) && t.pixel_y[0] + BH <= static_cast<uint32_t>(y1);
     if (whole_block) {
       add_block_sums<W>(scratch, (t.pixel_y[0] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) + (t.pixel_x[0] - static_cast<uint32_t>(x0)),
-                        static_cast<size_t>(tile_w), shaded, batch.active.lanes, job.background);
+                        static_cast<size_t>(tile_w), shaded, batch.active.lanes, job.background, per_light ? lights : 0);
     }
     for (int lane = 0; !whole_block && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
@@ -220,7 +220,8 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
     // A whole block at one sample per pixel writes its data AOVs four pixels at a time, after the loop.
     const bool block_data = data_aovs && spp == 1 && whole_block;
-    for (int lane = 0; layers && lane < W; ++lane) {
+    const bool lane_by_lane = !whole_block || (data_aovs && !block_data);  // something left for the lanes
+    for (int lane = 0; layers && lane_by_lane && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
       const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
@@ -229,8 +230,8 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
         if (!whole_block && !scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
         if (!whole_block && !scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
         if (!whole_block && !scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
-        for (size_t l = 0; per_light && l < lights; ++l) {
-          const LightResult& r = shaded.lights[l * W + lane];
+        for (size_t l = 0; per_light && !whole_block && l < lights; ++l) {
+          const LightResult r = shaded.lights[l].at(lane);
           const size_t lp = l * tile_stride + tp;
           if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
           if (!scratch.light_specular.empty()) scratch.light_specular[lp] += r.specular;

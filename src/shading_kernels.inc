@@ -237,14 +237,6 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
   }
 }
 
-// One light's results per lane, structure of arrays (LightResult's fields).
-template <int W>
-struct LightResultLanes {
-  float diffuse[3][W], specular[3][W], visibility[W];
-  uint32_t occluder[W];
-  float occluder_distance[W];
-};
-
 template <int W>
 void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
                   uint64_t& shadow_rays) {
@@ -312,7 +304,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   }
   for (size_t l = 0; l < scene.lights.size(); ++l) {
     const Light& light = scene.lights[l];
-    LightResultLanes<W> r;
+    LightLanes<W> r;
     for (int lane = 0; lane < W; ++lane) {
       for (int k = 0; k < 3; ++k) r.diffuse[k][lane] = r.specular[k][lane] = 0.0f;
       r.visibility[lane] = 0.0f;
@@ -426,15 +418,18 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         }
       }
     }
-    if (out.lights) {
+    if (out.lights) {  // the active lanes' entries
+      LightLanes<W>& to = out.lights[l];
+      #pragma omp simd
       for (int lane = 0; lane < W; ++lane) {
-        if (!active[lane]) continue;
-        LightResult& to = out.lights[l * W + lane];
-        to.diffuse = Color(r.diffuse[0][lane], r.diffuse[1][lane], r.diffuse[2][lane]);
-        to.specular = Color(r.specular[0][lane], r.specular[1][lane], r.specular[2][lane]);
-        to.visibility = r.visibility[lane];
-        to.occluder = r.occluder[lane];
-        to.occluder_distance = r.occluder_distance[lane];
+        const bool on = active[lane] != 0;
+        for (int c = 0; c < 3; ++c) {
+          to.diffuse[c][lane] = on ? r.diffuse[c][lane] : to.diffuse[c][lane];
+          to.specular[c][lane] = on ? r.specular[c][lane] : to.specular[c][lane];
+        }
+        to.visibility[lane] = on ? r.visibility[lane] : to.visibility[lane];
+        to.occluder[lane] = on ? r.occluder[lane] : to.occluder[lane];
+        to.occluder_distance[lane] = on ? r.occluder_distance[lane] : to.occluder_distance[lane];
       }
     }
   }

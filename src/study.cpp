@@ -658,7 +658,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryRays& rays, co
   std::atomic<uint64_t> traced{0};
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& range) {
-      std::vector<LightResult> results(lights * W);
+      std::vector<LightLanes<W>> results(lights);
       ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
       ShadedBatch<W> shaded;
       shaded.lights = results.data();
@@ -678,7 +678,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryRays& rays, co
         shade_packet(context, batch, shaded, traced_here);
         for (int lane = 0; lane < lanes; ++lane) {
           for (size_t l = 1; l < lights; ++l) {
-            const LightResult& r = results[l * W + lane];
+            const LightResult r = results[l].at(lane);
             cache.own_light_colour[(c0 + lane) * cache.own_lights + l - 1] = r.diffuse + r.specular;
           }
         }

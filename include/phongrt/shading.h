@@ -119,6 +119,25 @@ struct LightResult {
   float occluder_distance = kInfinity;
 };
 
+/// One light's shares of a packet's lanes, structure of arrays (LightResult's fields, [channel][lane]), so that
+/// shading and the per-light layers read and write whole lanes at once.
+template <int W>
+struct LightLanes {
+  float diffuse[3][W];
+  float specular[3][W];
+  float visibility[W];
+  uint32_t occluder[W];
+  float occluder_distance[W];
+
+  LightResult at(int lane) const {
+    return {{diffuse[0][lane], diffuse[1][lane], diffuse[2][lane]},
+            {specular[0][lane], specular[1][lane], specular[2][lane]},
+            visibility[lane],
+            occluder[lane],
+            occluder_distance[lane]};
+  }
+};
+
 /// The hits of one packet, ready to shade. Construct it value-initialised (`ShadingBatch<16> batch{};`): the
 /// shadow-ray starts are computed for every lane at once, so inactive lanes must hold set values (zeros, or an
 /// earlier packet's records).
@@ -131,14 +150,14 @@ struct ShadingBatch {
 };
 
 /// Shaded values of one packet, structure of arrays ([channel][lane]), so that shading writes whole lanes at once.
-/// `lights` (optional) receives [light · W + lane] entries.
+/// `lights` (optional) receives one LightLanes per light of the scene.
 template <int W>
 struct ShadedBatch {
   float color[3][W];     ///< ambient + emission + Σ lights
   float ambient[3][W];
   float emission[3][W];
   float albedo[3][W];
-  LightResult* lights = nullptr;
+  LightLanes<W>* lights = nullptr;
 
   Color color_at(int lane) const { return {color[0][lane], color[1][lane], color[2][lane]}; }
   Color ambient_at(int lane) const { return {ambient[0][lane], ambient[1][lane], ambient[2][lane]}; }
