@@ -127,12 +127,6 @@ void interleave_vec3x4(__m128 x, __m128 y, __m128 z, __m128 (&out)[3]) {
   out[2] = _mm_shuffle_ps(z2x3, z2x3, _MM_SHUFFLE(1, 3, 2, 0));                   // z2 x3 y3 z3
 }
 
-void store_vec3x4(float* out, __m128 x, __m128 y, __m128 z) {
-  __m128 rows[3];
-  interleave_vec3x4(x, y, z, rows);
-  for (int i = 0; i < 3; ++i) _mm_storeu_ps(out + 4 * i, rows[i]);
-}
-
 // on ? a : b, lane by lane, exactly (SSE2).
 __m128 select_ps(__m128 on, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(on, a), _mm_andnot_ps(on, b)); }
 
@@ -196,36 +190,56 @@ void add_block_sums(Scratch& scratch, size_t corner, size_t tile_w, const Shaded
   }
 }
 
-// The data AOVs of a packet whose lanes are a whole block of pixels at one sample per pixel (each lane is its
-// pixel's only sample): a row of four pixels per store. Lane 4r + j is the pixel `corner` + r rows + j; lanes
-// that hit nothing get what the lane-by-lane path gives them (zero normal and position, infinite depth, no ids).
+// The data AOVs of a packet whose lanes are a whole block of pixels (lane 4r + j is the film pixel `corner` + r rows
+// + j), a row of four pixels per store: lanes that hit nothing get what the lane-by-lane path gives them (zero
+// normal and position, infinite depth, no ids). With several samples per pixel (`offset` not null) a lane writes
+// only where its sample is the nearest to its pixel's centre so far, tracked in the tile's `centre` distances
+// (lane 4r + j at centre[r · tile_w + j]); at one sample each lane is its pixel's only sample.
 template <int W>
-void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth) {
+void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth,
+                      const Vec2* offset, float* centre, size_t tile_w) {
   constexpr int BW = 4;
   const AovSet aovs = film.aovs;
   const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128 half = _mm_set1_ps(0.5f), all = _mm_castsi128_ps(_mm_set1_epi32(-1));
   const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
   for (int r = 0; r < W / BW; ++r) {
     const size_t p = corner + static_cast<size_t>(r) * film.width;
     const int lane = BW * r;
-    const __m128i on = _mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane));
-    const __m128 on_ps = _mm_castsi128_ps(on);
-    const auto pick = [&](const float* v, __m128 otherwise) {  // on ? v : otherwise, exactly
-      return _mm_or_ps(_mm_and_ps(on_ps, _mm_loadu_ps(v + lane)), _mm_andnot_ps(on_ps, otherwise));
-    };
-    const auto pick_id = [&](const uint32_t* v) {
-      return _mm_or_si128(_mm_and_si128(on, _mm_loadu_si128(reinterpret_cast<const __m128i*>(v + lane))),
-                          _mm_andnot_si128(on, none));
-    };
+    __m128 take = all;
+    if (offset) {  // glm::length(offset - 0.5): the same operations
+      const float* o = &offset[lane].x;
+      const __m128 low = _mm_loadu_ps(o), high = _mm_loadu_ps(o + 4);
+      const __m128 dx = _mm_sub_ps(_mm_shuffle_ps(low, high, _MM_SHUFFLE(2, 0, 2, 0)), half);
+      const __m128 dy = _mm_sub_ps(_mm_shuffle_ps(low, high, _MM_SHUFFLE(3, 1, 3, 1)), half);
+      const __m128 d = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)));
+      float* nearest = centre + static_cast<size_t>(r) * tile_w;
+      const __m128 before = _mm_loadu_ps(nearest);
+      take = _mm_cmplt_ps(d, before);
+      _mm_storeu_ps(nearest, select_ps(take, d, before));
+      if (_mm_movemask_ps(take) == 0) continue;
+    }
+    const __m128 on = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane)));
+    const auto pick = [&](const float* v, __m128 otherwise) { return select_ps(on, _mm_loadu_ps(v + lane), otherwise); };
     const auto vec3 = [&](std::vector<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
-      store_vec3x4(&layer[p].x, pick(v[0], zero), pick(v[1], zero), pick(v[2], zero));
+      __m128 value[3], mask[3];
+      interleave_vec3x4(pick(v[0], zero), pick(v[1], zero), pick(v[2], zero), value);
+      interleave_vec3x4(take, take, take, mask);
+      float* out = &layer[p].x;
+      for (int i = 0; i < 3; ++i) {
+        _mm_storeu_ps(out + 4 * i, offset ? select_ps(mask[i], value[i], _mm_loadu_ps(out + 4 * i)) : value[i]);
+      }
+    };
+    const auto scalar = [&](float* out, __m128 value) {
+      _mm_storeu_ps(out, offset ? select_ps(take, value, _mm_loadu_ps(out)) : value);
     };
     const auto id = [&](std::vector<uint32_t>& layer, const uint32_t* v) {
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(&layer[p]), pick_id(v));
+      const __m128 ids = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + lane)));
+      scalar(reinterpret_cast<float*>(&layer[p]), select_ps(on, ids, _mm_castsi128_ps(none)));
     };
     if (aovs.has(Aov::normal)) vec3(film.normal, s.shading_normal);
     if (aovs.has(Aov::position)) vec3(film.position, s.position);
-    if (aovs.has(Aov::depth)) _mm_storeu_ps(&film.depth[p], pick(depth, far));
+    if (aovs.has(Aov::depth)) scalar(&film.depth[p], pick(depth, far));
     if (aovs.has(Aov::object_id)) id(film.object_id, s.object);
     if (aovs.has(Aov::primitive_id)) id(film.primitive_id, s.primitive);
     if (aovs.has(Aov::material_id)) id(film.material_id, s.material);

@@ -218,8 +218,8 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       const bool covered = batch.active.lanes[lane] != 0;
       scratch.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
     }
-    // A whole block at one sample per pixel writes its data AOVs four pixels at a time, after the loop.
-    const bool block_data = data_aovs && spp == 1 && whole_block;
+    // A whole block writes its data AOVs four pixels at a time, after the loop.
+    const bool block_data = data_aovs && whole_block;
     const bool lane_by_lane = !whole_block || (data_aovs && !block_data);  // something left for the lanes
     for (int lane = 0; layers && lane_by_lane && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
@@ -259,8 +259,10 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       }
     }
     if (block_data) {
+      const size_t tp = (t.pixel_y[0] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) + (t.pixel_x[0] - static_cast<uint32_t>(x0));
       write_data_block<W>(film, film.index(static_cast<int>(t.pixel_x[0]), static_cast<int>(t.pixel_y[0])),
-                          batch.surface, batch.active.lanes, depth);
+                          batch.surface, batch.active.lanes, depth, spp == 1 ? nullptr : offset,
+                          scratch.centre_distance.data() + tp, static_cast<size_t>(tile_w));
     }
   }
 
