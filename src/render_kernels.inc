@@ -204,33 +204,35 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
     shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
 
-    // Add the samples to the tile's sums: the beauty, then (when asked for) the other layers. A whole block
-    // inside the tile adds its beauty, ambient, emission and albedo a row of four pixels at a time.
-    const bool whole_block = t.pixel_x[0] + BW <= static_cast<uint32_t>(x1) && t.pixel_y[0] + BH <= static_cast<uint32_t>(y1);
-    if (whole_block) {
-      add_block_sums<W>(scratch, (t.pixel_y[0] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) + (t.pixel_x[0] - static_cast<uint32_t>(x0)),
-                        static_cast<size_t>(tile_w), shaded, batch.active.lanes, job.background, per_light ? lights : 0);
+    // Add the samples to the tile's sums and write the data AOVs. A whole block (all its pixels inside the tile)
+    // goes a row of four pixels at a time; the lanes of a block at the tile's edge one by one.
+    const int bx = static_cast<int>(t.pixel_x[0]), by = static_cast<int>(t.pixel_y[0]);  // the block's corner
+    if (bx + BW <= x1 && by + BH <= y1) {
+      const size_t corner = static_cast<size_t>(by - y0) * tile_w + (bx - x0);  // in the tile
+      add_block_sums<W>(scratch, corner, tile_w, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
+      if (data_aovs) {
+        write_data_block<W>(film, film.index(bx, by), batch.surface, batch.active.lanes, depth,
+                            spp == 1 ? nullptr : offset, scratch.centre_distance.data() + corner, tile_w);
+      }
+      continue;
     }
-    for (int lane = 0; !whole_block && lane < W; ++lane) {
+    for (int lane = 0; lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
                         (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
       const bool covered = batch.active.lanes[lane] != 0;
       scratch.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
     }
-    // A whole block writes its data AOVs four pixels at a time, after the loop.
-    const bool block_data = data_aovs && whole_block;
-    const bool lane_by_lane = !whole_block || (data_aovs && !block_data);  // something left for the lanes
-    for (int lane = 0; layers && lane_by_lane && lane < W; ++lane) {
+    for (int lane = 0; layers && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
       const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
       const bool covered = batch.active.lanes[lane] != 0;
       if (covered) {
-        if (!whole_block && !scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
-        if (!whole_block && !scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
-        if (!whole_block && !scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
-        for (size_t l = 0; per_light && !whole_block && l < lights; ++l) {
+        if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
+        if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
+        if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
+        for (size_t l = 0; per_light && l < lights; ++l) {
           const LightResult r = shaded.lights[l].at(lane);
           const size_t lp = l * tile_stride + tp;
           if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
@@ -243,7 +245,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
         }
       }
       // Data AOVs from the sample nearest the pixel centre (the first sample always qualifies).
-      if (!data_aovs || block_data) continue;
+      if (!data_aovs) continue;
       const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
       if (d < scratch.centre_distance[tp]) {
         scratch.centre_distance[tp] = d;
@@ -257,12 +259,6 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
         if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
         if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
       }
-    }
-    if (block_data) {
-      const size_t tp = (t.pixel_y[0] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) + (t.pixel_x[0] - static_cast<uint32_t>(x0));
-      write_data_block<W>(film, film.index(static_cast<int>(t.pixel_x[0]), static_cast<int>(t.pixel_y[0])),
-                          batch.surface, batch.active.lanes, depth, spp == 1 ? nullptr : offset,
-                          scratch.centre_distance.data() + tp, static_cast<size_t>(tile_w));
     }
   }
 
