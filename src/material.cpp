@@ -1,4 +1,4 @@
-// material.cpp — texture sampling (bilinear, glTF wrap modes) and per-point material evaluation.
+// material.cpp — texture sampling (bilinear or nearest, glTF wrap modes) and per-point material evaluation.
 #include "phongrt/material.h"
 
 namespace phongrt {
@@ -28,19 +28,25 @@ int wrap_texel(int i, int size, WrapMode mode) {
 Vec4 sample_texture(const Texture& texture, const TextureRef& ref, Vec2 uv) {
   if (texture.width <= 0 || texture.height <= 0) return Vec4(1.0f);
   const Vec3 st = ref.uv_transform * Vec3(uv, 1.0f);
-  // Texel centres sit at half-integers: shift by ½ so that bilinear weights are the fractional parts.
-  float x = st.x * static_cast<float>(texture.width) - 0.5f;
-  float y = st.y * static_cast<float>(texture.height) - 0.5f;
+  // Texel centres sit at half-integers: shift by ½ so that bilinear weights are the fractional parts (nearest:
+  // the texel the point lies in, unshifted).
+  const float shift = ref.filter == TextureFilter::nearest ? 0.0f : 0.5f;
+  float x = st.x * static_cast<float>(texture.width) - shift;
+  float y = st.y * static_cast<float>(texture.height) - shift;
   if (!std::isfinite(x) || !std::isfinite(y)) return texture.texels[0];
   // Keep far-away coordinates representable as int; wrapping makes the exact period irrelevant.
   x = std::clamp(x, -1e6f, 1e6f);
   y = std::clamp(y, -1e6f, 1e6f);
+  const auto at = [&](int px, int py) { return texture.texels[static_cast<size_t>(py) * texture.width + px]; };
+  if (ref.filter == TextureFilter::nearest) {
+    return at(wrap_texel(static_cast<int>(std::floor(x)), texture.width, ref.wrap_s),
+              wrap_texel(static_cast<int>(std::floor(y)), texture.height, ref.wrap_t));
+  }
   const float fx = std::floor(x), fy = std::floor(y);
   const float tx = x - fx, ty = y - fy;
   const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
   const int xa = wrap_texel(x0, texture.width, ref.wrap_s), xb = wrap_texel(x0 + 1, texture.width, ref.wrap_s);
   const int ya = wrap_texel(y0, texture.height, ref.wrap_t), yb = wrap_texel(y0 + 1, texture.height, ref.wrap_t);
-  const auto at = [&](int px, int py) { return texture.texels[static_cast<size_t>(py) * texture.width + px]; };
   const Vec4 top = glm::mix(at(xa, ya), at(xb, ya), tx);
   const Vec4 bottom = glm::mix(at(xa, yb), at(xb, yb), tx);
   return glm::mix(top, bottom, ty);

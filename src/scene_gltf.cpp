@@ -1321,6 +1321,9 @@ class GltfLoader {
       const std::string sampler_path = at("samplers", texture.sampler);
       plan.ref.wrap_s = wrap_mode(sampler.wrapS, sampler_path + ".wrapS");
       plan.ref.wrap_t = wrap_mode(sampler.wrapT, sampler_path + ".wrapT");
+      // A ray samples a point, with no footprint to tell magnification from minification: magFilter decides
+      // (NEAREST, 9728: pixel art and lookup tables stay crisp).
+      if (sampler.magFilter == 9728) plan.ref.filter = TextureFilter::nearest;
     } else if (texture.sampler != -1) {
       fail(texture_path + ".sampler", "sampler " + std::to_string(texture.sampler) + " does not exist");
     }

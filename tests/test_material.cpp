@@ -1,4 +1,4 @@
-// Materials and textures: bilinear sampling between texel centres, the three wrap modes, uv transforms,
+// Materials and textures: bilinear and nearest sampling between texel centres, the three wrap modes, uv transforms,
 // and glTF metallic-roughness evaluated per texel with the same mapping as the factors (DESIGN.md §6).
 #include "phongrt/material.h"
 
@@ -33,6 +33,23 @@ TEST(Material, BilinearSamplingBetweenTexelCentres) {
   const Vec4 top = sample_texture(t, ref, Vec2(0.5f, 0.25f));
   EXPECT_NEAR(top.r, 0.5f, 1e-6f);
   EXPECT_NEAR(top.g, 0.5f, 1e-6f);
+}
+
+TEST(Material, NearestSamplingTakesTheTexelThePointLiesIn) {
+  const Texture t = quad_texture();
+  TextureRef ref;
+  ref.texture = 0;
+  ref.filter = TextureFilter::nearest;
+  // Between texel centres, where bilinear blends: the texel whose square holds the point, unblended.
+  EXPECT_EQ(sample_texture(t, ref, Vec2(0.49f, 0.49f)), Vec4(1, 0, 0, 1));
+  EXPECT_EQ(sample_texture(t, ref, Vec2(0.51f, 0.49f)), Vec4(0, 1, 0, 1));
+  EXPECT_EQ(sample_texture(t, ref, Vec2(0.49f, 0.51f)), Vec4(0, 0, 1, 1));
+  EXPECT_EQ(sample_texture(t, ref, Vec2(0.99f, 0.99f)), Vec4(1, 1, 1, 0.5f));
+  // Repeat wraps whole texels: u 1.2 is u 0.2's texel, u −0.2 is u 0.8's.
+  EXPECT_EQ(sample_texture(t, ref, Vec2(1.2f, 0.2f)), Vec4(1, 0, 0, 1));
+  EXPECT_EQ(sample_texture(t, ref, Vec2(-0.2f, 0.2f)), Vec4(0, 1, 0, 1));
+  ref.wrap_s = WrapMode::clamp_to_edge;
+  EXPECT_EQ(sample_texture(t, ref, Vec2(-0.2f, 0.2f)), Vec4(1, 0, 0, 1));
 }
 
 TEST(Material, WrapModes) {

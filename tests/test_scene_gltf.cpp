@@ -431,6 +431,24 @@ std::vector<uint8_t> small_png(const fs::path& dir) {
   return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), {});
 }
 
+TEST_F(GltfTest, SamplerMagFilterNearestSamplesTheNearestTexel) {
+  // glTF samplers: magFilter 9728 is NEAREST, 9729 LINEAR (the GL enums).
+  for (const int mag : {9728, 9729}) {
+    GltfBuilder b;
+    small_png(dir_);
+    b.add("images", {{"uri", "texture.png"}});
+    b.add("samplers", {{"magFilter", mag}, {"minFilter", 9728}});
+    b.add("textures", {{"source", 0}, {"sampler", 0}});
+    b.add("materials", {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}});
+    b.add("nodes", {{"mesh", b.triangle_mesh({{"material", 0}})}});
+    b.scene({0});
+    const Scene scene = load(b);
+    const TextureRef& ref = scene.materials.at(0).base_color_texture;
+    ASSERT_TRUE(ref.valid());
+    EXPECT_EQ(ref.filter, mag == 9728 ? TextureFilter::nearest : TextureFilter::linear) << mag;
+  }
+}
+
 TEST_F(GltfTest, TextureTransformComposesOffsetRotationScale) {
   GltfBuilder b;
   b.doc["extensionsUsed"] = {"KHR_texture_transform"};
@@ -454,6 +472,7 @@ TEST_F(GltfTest, TextureTransformComposesOffsetRotationScale) {
   EXPECT_EQ(ref.texcoord, 1);  // the extension's texCoord overrides the textureInfo's
   EXPECT_EQ(ref.wrap_s, WrapMode::clamp_to_edge);
   EXPECT_EQ(ref.wrap_t, WrapMode::mirrored_repeat);
+  EXPECT_EQ(ref.filter, TextureFilter::linear);  // the sampler names no magFilter
   // T·R·S with a quarter turn: S(u, v) = (2u, 3v); R(x, y) = (cos·x + sin·y, −sin·x + cos·y) = (3v, −2u);
   // T adds (0.25, 0.5): uv' = (3v + 0.25, 0.5 − 2u).
   const auto apply = [&](Vec2 p) { return Vec2(ref.uv_transform * Vec3(p, 1.0f)); };

@@ -15,6 +15,10 @@ namespace phongrt {
 /// Texture coordinate wrapping outside [0, 1] (glTF sampler wrapS / wrapT).
 enum class WrapMode { repeat, clamp_to_edge, mirrored_repeat };
 
+/// How a lookup between texel centres reads the texture (glTF sampler magFilter): blended from the four nearest
+/// texels, or the one the point lies in.
+enum class TextureFilter { linear, nearest };
+
 /// A decoded image: RGBA, linear light (colour textures are sRGB-decoded when loaded).
 struct Texture {
   std::string name;
@@ -29,6 +33,7 @@ struct TextureRef {
   int texcoord = 0;  ///< which uv set of the mesh (TEXCOORD_n)
   WrapMode wrap_s = WrapMode::repeat;
   WrapMode wrap_t = WrapMode::repeat;
+  TextureFilter filter = TextureFilter::linear;
   /// uv' = uv_transform · (u, v, 1) (KHR_texture_transform); identity by default.
   Mat3 uv_transform{1.0f};
 
@@ -91,7 +96,8 @@ struct MaterialSample {
 /// degree wide rather than a sub-pixel speck.
 float blinn_exponent_from_roughness(float roughness);
 
-/// Bilinear lookup with the reference's wrap modes and uv transform. uv (0,0) is the top-left texel corner.
+/// Bilinear (or, with TextureFilter::nearest, nearest-texel) lookup with the reference's wrap modes and uv
+/// transform. uv (0,0) is the top-left texel corner.
 Vec4 sample_texture(const Texture& texture, const TextureRef& ref, Vec2 uv);
 
 /// Evaluates `material` at texture coordinates `uv[0..1]` (TEXCOORD_0 and _1).
