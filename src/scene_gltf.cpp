@@ -1322,8 +1322,8 @@ class GltfLoader {
       plan.ref.wrap_s = wrap_mode(sampler.wrapS, sampler_path + ".wrapS");
       plan.ref.wrap_t = wrap_mode(sampler.wrapT, sampler_path + ".wrapT");
       // A ray samples a point, with no footprint to tell magnification from minification: magFilter decides
-      // (NEAREST, 9728: pixel art and lookup tables stay crisp).
-      if (sampler.magFilter == 9728) plan.ref.filter = TextureFilter::nearest;
+      // (NEAREST: pixel art and lookup tables stay crisp).
+      if (sampler.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST) plan.ref.filter = TextureFilter::nearest;
     } else if (texture.sampler != -1) {
       fail(texture_path + ".sampler", "sampler " + std::to_string(texture.sampler) + " does not exist");
     }
