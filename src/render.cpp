@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cstdint>
 #include <mutex>
+#include <type_traits>
 
 namespace phongrt {
 namespace {
@@ -130,61 +131,103 @@ void interleave_vec3x4(__m128 x, __m128 y, __m128 z, __m128 (&out)[3]) {
 // on ? a : b, lane by lane, exactly (SSE2).
 __m128 select_ps(__m128 on, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(on, a), _mm_andnot_ps(on, b)); }
 
-// The tile sums of a packet whose lanes are a whole block of pixels (lane 4r + j is the tile pixel `corner` + r
-// rows + j): the beauty, and the ambient, emission, albedo and per-light layers where the film has them, a row
-// of four pixels per operation (SSE2). The same operations as lane by lane: sum + (hit ? colour : background)
-// for the beauty, sum + value where a lane hit for the others, and the nearer occluder.
-template <int W>
-void add_block_sums(Scratch& scratch, size_t corner, size_t tile_w, const ShadedBatch<W>& shaded,
-                    const int32_t* covered, Color background, size_t lights) {
-  const size_t stride = scratch.centre_distance.size();  // of the per-light layers
+// Where the samples of a whole block go, as pointers to the first pixel's floats (or ids) of each layer, null where
+// absent: the tile's sums, or, at one sample per pixel, the film itself.
+struct BlockLayers {
+  float* beauty = nullptr;  // (R, G, B, coverage) per pixel
+  float *ambient = nullptr, *emission = nullptr, *albedo = nullptr;  // (R, G, B) per pixel
+  float *light_diffuse = nullptr, *light_specular = nullptr, *light_visibility = nullptr;
+  float* occluder_distance = nullptr;  // of the nearest occluder so far (the sums only)
+  uint32_t* light_occluder = nullptr;
+  size_t row = 0;    // pixels from one row to the next
+  size_t light = 0;  // pixels from one light's layer to the next
+};
+
+template <typename T>
+float* floats_of(std::vector<T>& layer) {
+  if constexpr (std::is_same_v<T, float>) {
+    return layer.empty() ? nullptr : layer.data();
+  } else {
+    return layer.empty() ? nullptr : &layer[0].x;
+  }
+}
+
+BlockLayers scratch_layers(Scratch& s, size_t tile_w) {
+  return {floats_of(s.beauty),           floats_of(s.ambient),
+          floats_of(s.emission),         floats_of(s.albedo),
+          floats_of(s.light_diffuse),    floats_of(s.light_specular),
+          floats_of(s.light_visibility), floats_of(s.occluder_distance),
+          s.light_occluder.empty() ? nullptr : s.light_occluder.data(),
+          tile_w,                        s.centre_distance.size()};
+}
+
+BlockLayers film_layers(Film& f) {
+  return {floats_of(f.beauty),           floats_of(f.ambient),
+          floats_of(f.emission),         floats_of(f.albedo),
+          floats_of(f.light_diffuse),    floats_of(f.light_specular),
+          floats_of(f.light_visibility), nullptr,
+          f.light_occluder.empty() ? nullptr : f.light_occluder.data(),
+          static_cast<size_t>(f.width),  f.pixel_count()};
+}
+
+// The samples of a packet whose lanes are a whole block of pixels (lane 4r + j is pixel `corner` + r rows + j of
+// `to`): the beauty, and the ambient, emission, albedo and per-light layers where `to` has them, a row of four
+// pixels per operation (SSE2). The same operations as lane by lane: sum + (hit ? colour : background) for the
+// beauty, sum + value where a lane hit for the others, and the nearer occluder. `Fresh`: `to` is the film at one
+// sample per pixel, and each pixel's sum starts from what the tile's cleared sums hold (0, no occluder): 0 + value
+// is the sum, and its average (× 1) is exactly that.
+template <int W, bool Fresh>
+void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& shaded, const int32_t* covered,
+                    Color background, size_t lights) {
   constexpr int BW = 4;
   const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+  const auto sum_of = [&](const float* at) { return Fresh ? zero : _mm_loadu_ps(at); };
   for (int r = 0; r < W / BW; ++r) {
-    const size_t p = corner + static_cast<size_t>(r) * tile_w;
+    const size_t p = corner + static_cast<size_t>(r) * to.row;
     const int lane = BW * r;
     const __m128 on = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane)));
     __m128 c[4];
     for (int k = 0; k < 3; ++k) c[k] = select_ps(on, _mm_loadu_ps(shaded.color[k] + lane), _mm_set1_ps(background[k]));
     c[3] = select_ps(on, one, zero);
     _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now c[j] is pixel j's (R, G, B, coverage)
-    float* beauty = &scratch.beauty[p].x;
-    for (int j = 0; j < BW; ++j) _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(_mm_loadu_ps(beauty + 4 * j), c[j]));
+    float* beauty = to.beauty + 4 * p;
+    for (int j = 0; j < BW; ++j) _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(sum_of(beauty + 4 * j), c[j]));
     __m128 mask[3];
     interleave_vec3x4(on, on, on, mask);
-    const auto add = [&](std::vector<Color>& sums, const float (&v)[3][W], size_t layer) {
-      if (sums.empty()) return;
+    const auto add = [&](float* layer, const float (&v)[3][W], size_t offset) {
+      if (!layer) return;
       __m128 value[3];
       interleave_vec3x4(_mm_loadu_ps(v[0] + lane), _mm_loadu_ps(v[1] + lane), _mm_loadu_ps(v[2] + lane), value);
-      float* sum = &sums[layer + p].x;
+      float* sum = layer + 3 * (offset + p);
       for (int i = 0; i < 3; ++i) {
-        const __m128 before = _mm_loadu_ps(sum + 4 * i);
+        const __m128 before = sum_of(sum + 4 * i);
         _mm_storeu_ps(sum + 4 * i, select_ps(mask[i], _mm_add_ps(before, value[i]), before));
       }
     };
-    add(scratch.ambient, shaded.ambient, 0);
-    add(scratch.emission, shaded.emission, 0);
-    add(scratch.albedo, shaded.albedo, 0);
+    add(to.ambient, shaded.ambient, 0);
+    add(to.emission, shaded.emission, 0);
+    add(to.albedo, shaded.albedo, 0);
     for (size_t l = 0; shaded.lights && l < lights; ++l) {
       const LightLanes<W>& light = shaded.lights[l];
-      add(scratch.light_diffuse, light.diffuse, l * stride);
-      add(scratch.light_specular, light.specular, l * stride);
-      if (!scratch.light_visibility.empty()) {
-        float* sum = &scratch.light_visibility[l * stride + p];
-        const __m128 before = _mm_loadu_ps(sum);
+      const size_t at = l * to.light + p;
+      add(to.light_diffuse, light.diffuse, l * to.light);
+      add(to.light_specular, light.specular, l * to.light);
+      if (to.light_visibility) {
+        float* sum = to.light_visibility + at;
+        const __m128 before = sum_of(sum);
         _mm_storeu_ps(sum, select_ps(on, _mm_add_ps(before, _mm_loadu_ps(light.visibility + lane)), before));
       }
-      if (!scratch.light_occluder.empty()) {  // hit, blocked, and nearer than the pixel's nearest so far
-        float* nearest = &scratch.occluder_distance[l * stride + p];
-        auto* occluder = reinterpret_cast<__m128i*>(&scratch.light_occluder[l * stride + p]);
-        const __m128 distance = _mm_loadu_ps(light.occluder_distance + lane), before = _mm_loadu_ps(nearest);
+      if (to.light_occluder) {  // hit, blocked, and nearer than the pixel's nearest so far
+        auto* occluder = reinterpret_cast<__m128i*>(to.light_occluder + at);
+        const __m128 distance = _mm_loadu_ps(light.occluder_distance + lane);
+        const __m128 before = Fresh ? _mm_set1_ps(kInfinity) : _mm_loadu_ps(to.occluder_distance + at);
         const __m128i id = _mm_loadu_si128(reinterpret_cast<const __m128i*>(light.occluder + lane));
-        const __m128 blocked = _mm_castsi128_ps(
-            _mm_andnot_si128(_mm_cmpeq_epi32(id, _mm_set1_epi32(static_cast<int>(kNoId))), _mm_set1_epi32(-1)));
+        const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
+        const __m128 blocked = _mm_castsi128_ps(_mm_andnot_si128(_mm_cmpeq_epi32(id, none), _mm_set1_epi32(-1)));
         const __m128 nearer = _mm_and_ps(_mm_and_ps(on, blocked), _mm_cmplt_ps(distance, before));
-        _mm_storeu_ps(nearest, select_ps(nearer, distance, before));
-        _mm_storeu_si128(occluder, _mm_castps_si128(select_ps(nearer, _mm_castsi128_ps(id),
-                                                                   _mm_castsi128_ps(_mm_loadu_si128(occluder)))));
+        if constexpr (!Fresh) _mm_storeu_ps(to.occluder_distance + at, select_ps(nearer, distance, before));
+        const __m128 before_id = Fresh ? _mm_castsi128_ps(none) : _mm_castsi128_ps(_mm_loadu_si128(occluder));
+        _mm_storeu_si128(occluder, _mm_castps_si128(select_ps(nearer, _mm_castsi128_ps(id), before_id)));
       }
     }
   }

@@ -121,18 +121,24 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   const size_t tile_stride = scratch.centre_distance.size();  // layer size of per-light tile buffers
   const int spp = options.spp;
   constexpr int BW = 4, BH = W / 4;  // a packet covers a 4×4 (or 4×2) block of pixels
+  // At one sample per pixel a tile of whole blocks writes its samples straight into the film: it has no sums to
+  // clear, add to and average.
+  const bool direct = spp == 1 && tile_w % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
+  const BlockLayers sums = direct ? film_layers(film) : scratch_layers(scratch, tile_w);
 
   // Clear the tile's sums.
-  fill_prefix(scratch.beauty, tile_pixels, Vec4(0.0f));
-  fill_prefix(scratch.ambient, tile_pixels, Color(0.0f));
-  fill_prefix(scratch.emission, tile_pixels, Color(0.0f));
-  fill_prefix(scratch.albedo, tile_pixels, Color(0.0f));
-  fill_prefix(scratch.light_diffuse, tile_stride * lights, Color(0.0f));
-  fill_prefix(scratch.light_specular, tile_stride * lights, Color(0.0f));
-  fill_prefix(scratch.light_visibility, tile_stride * lights, 0.0f);
-  fill_prefix(scratch.light_occluder, tile_stride * lights, kNoId);
-  fill_prefix(scratch.occluder_distance, tile_stride * lights, kInfinity);
-  fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
+  if (!direct) {
+    fill_prefix(scratch.beauty, tile_pixels, Vec4(0.0f));
+    fill_prefix(scratch.ambient, tile_pixels, Color(0.0f));
+    fill_prefix(scratch.emission, tile_pixels, Color(0.0f));
+    fill_prefix(scratch.albedo, tile_pixels, Color(0.0f));
+    fill_prefix(scratch.light_diffuse, tile_stride * lights, Color(0.0f));
+    fill_prefix(scratch.light_specular, tile_stride * lights, Color(0.0f));
+    fill_prefix(scratch.light_visibility, tile_stride * lights, 0.0f);
+    fill_prefix(scratch.light_occluder, tile_stride * lights, kNoId);
+    fill_prefix(scratch.occluder_distance, tile_stride * lights, kInfinity);
+    fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
+  }
 
   RayPacket<W> packet;
   ShadingBatch<W> batch{};  // zeros in lanes a packet leaves unset (shadow_starts reads every lane)
@@ -209,7 +215,12 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     const int bx = static_cast<int>(t.pixel_x[0]), by = static_cast<int>(t.pixel_y[0]);  // the block's corner
     if (bx + BW <= x1 && by + BH <= y1) {
       const size_t corner = static_cast<size_t>(by - y0) * tile_w + (bx - x0);  // in the tile
-      add_block_sums<W>(scratch, corner, tile_w, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
+      if (direct) {
+        add_block_sums<W, true>(sums, film.index(bx, by), shaded, batch.active.lanes, job.background,
+                                per_light ? lights : 0);
+      } else {
+        add_block_sums<W, false>(sums, corner, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
+      }
       if (data_aovs) {
         write_data_block<W>(film, film.index(bx, by), batch.surface, batch.active.lanes, depth,
                             spp == 1 ? nullptr : offset, scratch.centre_distance.data() + corner, tile_w);
@@ -262,7 +273,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
   }
 
-  if (job.record) return;
+  if (job.record || direct) return;
 
   // Sums → averages, into the film: row by row, layer by layer.
   const float weight = 1.0f / static_cast<float>(spp);

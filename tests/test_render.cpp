@@ -10,10 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <map>
 #include <set>
+#include <utility>
 
 namespace phongrt {
 namespace {
@@ -221,6 +223,37 @@ TEST(Render, ImagesAreBitIdenticalForAnyThreadCount) {
   EXPECT_EQ(std::memcmp(one.beauty.data(), two.beauty.data(), one.beauty.size() * sizeof(Vec4)), 0);
   EXPECT_EQ(one.light_visibility, two.light_visibility);
   EXPECT_EQ(one.object_id, two.object_id);
+}
+
+TEST(Render, TilesWrittenStraightToTheFilmMatchTilesAveragedFromSums) {
+  // At one sample per pixel a tile made of whole blocks of pixels (4×4 for packets of 16, 4×2 for 8) writes its
+  // samples straight into the film; any other tile adds them to its sums and averages those into the film. Every
+  // layer must get the same bits either way. Tiles of 16 at 96×64 are all written straight; at 98×66 the tiles at
+  // the right and bottom edges (2 pixels wide or tall) take the sums; tiles of 13 never divide into blocks.
+  const Scene scene = make_default_scene();
+  const Accel accel(scene);
+  for (const int packet_width : {8, 16}) {
+    for (const auto& [w, h] : {std::pair{96, 64}, std::pair{98, 66}}) {
+      RenderOptions options = small_options(w, h);
+      options.aovs = AovSet::all();
+      options.packet_width = packet_width;
+      options.tile_size = 16;
+      const Film straight = render(scene, accel, scene.cameras[0], options);
+      options.tile_size = 13;
+      const Film summed = render(scene, accel, scene.cameras[0], options);
+      EXPECT_EQ(test::first_difference(straight, summed), "") << "packets of " << packet_width << ", " << w << "x" << h;
+      // What the comparison covers: sky and surfaces, and shadows cast by other objects.
+      const auto sky = std::count_if(straight.beauty.begin(), straight.beauty.end(), [](Vec4 p) { return p.a == 0.0f; });
+      EXPECT_GT(sky, 0);
+      EXPECT_LT(sky, static_cast<long>(straight.beauty.size()));
+      size_t cast = 0;
+      for (size_t p = 0; p < straight.light_occluder.size(); ++p) {
+        const uint32_t own = straight.object_id[p % straight.pixel_count()];
+        cast += straight.light_occluder[p] != kNoId && straight.light_occluder[p] != own;
+      }
+      EXPECT_GT(cast, 0u);
+    }
+  }
 }
 
 TEST(Render, PositionsSharedWithEmbreeOrCopiedGiveTheSameImage) {

@@ -32,6 +32,7 @@ namespace phongrt {
 namespace {
 
 namespace fs = std::filesystem;
+using test::first_difference;
 
 // A pole of 5 m, 0.2 m square, on wide flat ground; an orthographic camera looking straight down with north
 // (−Z) at the top of a 400×400 image covering 40 m × 40 m: 0.1 m per pixel.
@@ -484,38 +485,6 @@ Scene shading_scene() {
   scene.lights = {lamp, spot};
   scene.cameras.push_back(look_at(Vec3(10.0f, 8.0f, 14.0f), Vec3(0.0f, 1.0f, 0.0f), Vec3(0.0f, 1.0f, 0.0f), 0.9f));
   return scene;
-}
-
-// The layer of two films that differs first, bit for bit, or "" when none does.
-template <typename T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-std::string first_difference(const Film& a, const Film& b) {
-  if (a.width != b.width || a.height != b.height || a.aovs.bits != b.aovs.bits || a.light_count != b.light_count) {
-    return "size, layers or lights";
-  }
-  const std::pair<const char*, bool> layers[] = {
-      {"beauty", same_bits(a.beauty, b.beauty)},
-      {"ambient", same_bits(a.ambient, b.ambient)},
-      {"emission", same_bits(a.emission, b.emission)},
-      {"N", same_bits(a.normal, b.normal)},
-      {"P", same_bits(a.position, b.position)},
-      {"albedo", same_bits(a.albedo, b.albedo)},
-      {"Z", same_bits(a.depth, b.depth)},
-      {"object_id", same_bits(a.object_id, b.object_id)},
-      {"primitive_id", same_bits(a.primitive_id, b.primitive_id)},
-      {"material_id", same_bits(a.material_id, b.material_id)},
-      {"light.diffuse", same_bits(a.light_diffuse, b.light_diffuse)},
-      {"light.specular", same_bits(a.light_specular, b.light_specular)},
-      {"light.visibility", same_bits(a.light_visibility, b.light_visibility)},
-      {"light.occluder", same_bits(a.light_occluder, b.light_occluder)},
-  };
-  for (const auto& [name, same] : layers) {
-    if (!same) return name;
-  }
-  return "";
 }
 
 TEST(Study, SunOnlyFramesAreTheFullRendersBitForBit) {
