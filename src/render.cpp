@@ -86,9 +86,10 @@ void fill_prefix(std::vector<T>& v, size_t n, T value) {
 }
 
 // Asks for the cache lines of the film's rows [ya, yb) × [x0, x1) in every layer, for writing. The tile kernel asks
-// for a block row's lines while it shades the block row before: the film is written in short runs of many
-// layers and rows at once, more streams than the hardware prefetcher follows, and each would otherwise wait
-// for its line.
+// for a block's lines while it shades the block above: the film is written in short runs of many layers and rows
+// at once, more streams than the hardware prefetcher follows, and each would otherwise wait for its line. (A
+// block at a time spreads the requests; a whole block row's at once, over a hundred lines with every AOV, left
+// the later ones waiting.)
 template <typename T>
 void prefetch_rows(const std::vector<T>& layer, size_t layers, size_t pixels, size_t width, int x0, int x1, int ya,
                    int yb) {

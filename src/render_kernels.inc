@@ -160,12 +160,11 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
 
   if (packets > 0) trace(0, ring[0]);
   if (packets > 1) trace(1, ring[1]);
-  const int row_packets = blocks_x * spp;  // packets of a block row
   if (!job.record) prefetch_film_rows(film, x0, x1, y0, std::min(y0 + BH, y1));
   for (int k = 0; k < packets; ++k) {
-    if (!job.record && k % row_packets == 0) {  // the next block row's film lines, while this one is shaded
-      const int next = y0 + (k / row_packets + 1) * BH;
-      if (next < y1) prefetch_film_rows(film, x0, x1, next, std::min(next + BH, y1));
+    if (!job.record && k % spp == 0) {  // the film lines of the block below, a block row ahead
+      const int block = k / spp, below = y0 + (block / blocks_x + 1) * BH, bx = x0 + (block % blocks_x) * BW;
+      if (below < y1) prefetch_film_rows(film, bx, std::min(bx + BW, x1), below, std::min(below + BH, y1));
     }
     if (k + 2 < packets) trace(k + 2, ring[(k + 2) % 3]);
     if (k + 1 < packets) prefetch_vertices(scene, ring[(k + 1) % 3]);
