@@ -44,8 +44,11 @@ void trace_tile(RTCScene scene, const CameraRays& cam, const Light* light, int x
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  alignas(64) typename Packet<W>::RayHit rh;
-  alignas(64) typename Packet<W>::RayT shadow;
+  // Zeroed: lanes a packet leaves inactive hold finite values. Embree's AVX2 kernels split a 16-wide query into
+  // 8-wide halves and assert that the rays they take are valid; with garbage in inactive lanes that fired (under
+  // valgrind, which offers no AVX-512, it stopped bench/count_work.sh). The renderer writes every lane.
+  alignas(64) typename Packet<W>::RayHit rh{};
+  alignas(64) typename Packet<W>::RayT shadow{};
   alignas(64) int valid[W];
   alignas(64) int shadow_valid[W];
   for (int by = y0; by < y1; by += BH) {
