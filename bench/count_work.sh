@@ -22,15 +22,23 @@ cost() { grep -E "$1" "$out/costs" | head -1 | awk '{gsub(",", "", $1); print $1
 render=$(cost "render_tile<16>"); shade=$(cost "shade_packet<16>"); surface=$(cost "make_surface_points\(phongrt::Scene const&, int")
 intersect=$(cost "Accel::intersect\(phongrt::RayPacket<16>"); occluded=$(cost "Accel::occluded\(phongrt::RayPacket<16>" || true)
 ceiling=$(cost "CeilingScene::trace\(phongrt")
+# Shadow queries that are intersects (the light-occluder AOV asks for the nearest blocker): the part of
+# Accel::intersect's cost that shade_packet calls, from the caller tree.
+callgrind_annotate --inclusive=yes --tree=caller "$out/cg" 2>/dev/null > "$out/callers"
+shadow_intersect=$(awk '/^$/ { sum = 0; next }
+  / < .*shade_packet<16>/ { v = $1; gsub(",", "", v); sum += v }
+  / \* .*Accel::intersect\(phongrt::RayPacket<16>/ { print sum + 0; exit }' "$out/callers")
 awk -v r="$render" -v s="$shade" -v m="$surface" -v i="$intersect" -v o="${occluded:-0}" -v c="$ceiling" \
+    -v si="${shadow_intersect:-0}" \
     -v px=$((width * height)) 'BEGIN {
-  r /= 2; s /= 2; m /= 2; i /= 2; o /= 2;  # two renders, one ceiling trace
+  r /= 2; s /= 2; m /= 2; i /= 2; o /= 2; si /= 2;  # two renders, one ceiling trace
+  # i: every intersect (camera rays, and shadow rays where si > 0); o: occluded shadow queries
   printf "instructions per pixel (%d pixels)\n", px
   printf "  render loop       %6.0f\n", r / px
   printf "    Embree queries  %6.0f\n", (i + o) / px
   printf "    hit records     %6.0f\n", m / px
-  printf "    shading (own)   %6.0f\n", (s - o) / px
-  printf "    loop (own)      %6.0f\n", (r - s - m - i) / px
+  printf "    shading (own)   %6.0f\n", (s - o - si) / px
+  printf "    loop (own)      %6.0f\n", (r - s - m - (i - si)) / px
   printf "  ceiling           %6.0f\n", c / px
   printf "  ceiling / render  %6.3f\n", c / r
 }'
