@@ -227,10 +227,11 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
     out << fmt::format(
         "  {{\"scene\": \"{}\", \"triangles\": {}, \"build_s\": {:.4f}, \"bvh_mib\": {:.2f}, \"render_ms\": {:.2f}, "
         "\"render_mrays\": {:.2f}, \"primary_mrays\": {:.2f}, \"shadow_mrays\": {:.2f}, \"ceiling_mrays\": {:.2f}, "
-        "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, \"peak_mib\": {:.1f}, "
+        "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ms\": {:.2f}, \"aov_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, "
+        "\"peak_mib\": {:.1f}, "
         "\"bytes_per_triangle\": {:.1f}, \"baseline_mib\": {:.1f}, \"scene_peak_mib\": {:.1f}, \"bvh_peak_mib\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
-        r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
+        r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
         i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";
