@@ -30,6 +30,20 @@ void BM_SobolOwen(benchmark::State& state) {
 }
 BENCHMARK(BM_SobolOwen);
 
+void BM_SobolOwenLanes(benchmark::State& state) {  // a packet's 16 points per iteration
+  uint32_t index[kMaxLanes], seed[kMaxLanes];
+  float u[kMaxLanes], v[kMaxLanes];
+  for (int i = 0; i < kMaxLanes; ++i) index[i] = static_cast<uint32_t>(i), seed[i] = 12345u + static_cast<uint32_t>(i);
+  for (auto _ : state) {
+    sobol_owen_2d_lanes(kMaxLanes, index, seed, u, v);
+    benchmark::DoNotOptimize(u);
+    benchmark::DoNotOptimize(v);
+    for (uint32_t& i : index) i += kMaxLanes;
+  }
+  state.SetItemsProcessed(state.iterations() * kMaxLanes);
+}
+BENCHMARK(BM_SobolOwenLanes);
+
 void BM_MakeSurfacePoint(benchmark::State& state) {
   const Scene scene = make_default_scene();
   uint32_t prim = 0;

@@ -1,10 +1,12 @@
 // sampling.cpp — Owen-scrambled Sobol points (Burley 2020).
 #include "phongrt/sampling.h"
 
+#include "isa_target.h"
+
 namespace phongrt {
 namespace {
 
-uint32_t reverse_bits(uint32_t x) {
+[[gnu::always_inline]] inline uint32_t reverse_bits(uint32_t x) {
   x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
   x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
   x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
@@ -14,7 +16,7 @@ uint32_t reverse_bits(uint32_t x) {
 
 // A hash in which each bit depends only on the bits below it (Laine & Karras 2011, with Burley's
 // constants): applied to bit-reversed values it permutes every dyadic interval as Owen scrambling does.
-uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
+[[gnu::always_inline]] inline uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
   x += seed;
   x ^= x * 0x6c50b47cu;
   x ^= x * 0xb82f1e52u;
@@ -23,19 +25,51 @@ uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
   return x;
 }
 
-uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
-  return reverse_bits(laine_karras_permutation(reverse_bits(x), seed));
+// The second Sobol dimension, bit-reversed: its direction numbers v_k = v_(k-1) ^ (v_(k-1) >> 1), v_0 = 2^31, make
+// its generator matrix Pascal's triangle mod 2. By Lucas' theorem bit 31 - j of v_k is set exactly where j's bits are
+// a subset of k's, so bit j of the reversed point is the XOR of the index's bits k ⊇ j: a superset sum over the
+// five bits of j, one masked shift each.
+[[gnu::always_inline]] inline uint32_t sobol_second_reversed(uint32_t index) {
+  index ^= (index >> 1) & 0x55555555u;
+  index ^= (index >> 2) & 0x33333333u;
+  index ^= (index >> 4) & 0x0f0f0f0fu;
+  index ^= (index >> 8) & 0x00ff00ffu;
+  index ^= (index >> 16) & 0x0000ffffu;
+  return index;
 }
 
-// The first two dimensions of the Sobol sequence, as 32-bit fixed point: van der Corput (bit reversal)
-// and the dimension whose direction numbers are v_k = v_{k−1} ⊕ (v_{k−1} >> 1).
-void sobol_first_two(uint32_t index, uint32_t& d0, uint32_t& d1) {
-  d0 = reverse_bits(index);
-  d1 = 0;
-  for (uint32_t v = 1u << 31; index != 0; index >>= 1, v ^= v >> 1) {
-    if (index & 1u) d1 ^= v;
+// sobol_owen_2d() as fixed-point pairs. The index is shuffled by a nested uniform scramble (reverse, permute,
+// reverse), then both dimensions are scrambled the same way. The first dimension is the shuffled index
+// bit-reversed (van der Corput), so its scramble starts from the shuffled index itself; the second starts from
+// sobol_second_reversed(): four bit reversals in all, no loop over the index's bits.
+[[gnu::always_inline]] inline void sobol_owen_bits(uint32_t index, uint32_t seed, uint32_t& d0, uint32_t& d1) {
+  const uint32_t shuffled = reverse_bits(laine_karras_permutation(reverse_bits(index), mix_bits(seed ^ 0xa511e9b3u)));
+  d0 = reverse_bits(laine_karras_permutation(shuffled, mix_bits(seed ^ 0x63d83595u)));
+  d1 = reverse_bits(laine_karras_permutation(sobol_second_reversed(shuffled), mix_bits(seed ^ 0x2f1c4e7du)));
+}
+
+// sobol_owen_2d_lanes() in the form the compiler gives the loop for the target it is compiled for.
+[[gnu::always_inline]] inline void sobol_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u,
+                                               float* v) {
+#pragma omp simd
+  for (int i = 0; i < lanes; ++i) {
+    uint32_t d0, d1;
+    sobol_owen_bits(index[i], seed[i], d0, d1);
+    u[i] = bits_to_unit_float(d0);
+    v[i] = bits_to_unit_float(d1);
   }
 }
+
+void sobol_lanes_baseline(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v) {
+  sobol_lanes(lanes, index, seed, u, v);
+}
+
+#if PHONGRT_AVX512_KERNELS
+PHONGRT_TARGET_AVX512 void sobol_lanes_avx512(int lanes, const uint32_t* index, const uint32_t* seed, float* u,
+                                              float* v) {
+  sobol_lanes(lanes, index, seed, u, v);
+}
+#endif
 
 }  // namespace
 
@@ -62,12 +96,17 @@ void orthonormal_basis(Vec3 n, Vec3& t, Vec3& b) {
 }
 
 Vec2 sobol_owen_2d(uint32_t index, uint32_t seed) {
-  const uint32_t shuffled = nested_uniform_scramble(index, mix_bits(seed ^ 0xa511e9b3u));
   uint32_t d0, d1;
-  sobol_first_two(shuffled, d0, d1);
-  d0 = nested_uniform_scramble(d0, mix_bits(seed ^ 0x63d83595u));
-  d1 = nested_uniform_scramble(d1, mix_bits(seed ^ 0x2f1c4e7du));
+  sobol_owen_bits(index, seed, d0, d1);
   return {bits_to_unit_float(d0), bits_to_unit_float(d1)};
+}
+
+void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v) {
+  if (lanes <= 0) return;
+#if PHONGRT_AVX512_KERNELS
+  if (best_isa() == Isa::avx512) return sobol_lanes_avx512(lanes, index, seed, u, v);
+#endif
+  sobol_lanes_baseline(lanes, index, seed, u, v);
 }
 
 }  // namespace phongrt

@@ -37,6 +37,10 @@ enum class SampleDimension : uint32_t { pixel = 1, shadow = 2, ambient_occlusion
 /// The i-th point of an Owen-scrambled, index-shuffled 2D Sobol sequence seeded by `seed`.
 Vec2 sobol_owen_2d(uint32_t index, uint32_t seed);
 
+/// sobol_owen_2d(index[i], seed[i]) = (u[i], v[i]) for i < lanes, bit for bit: a packet's points at once, in SIMD
+/// registers where the CPU has them.
+void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v);
+
 /// Maps the unit square to the unit disc, keeping stratification (Shirley & Chiu 1997, concentric map).
 Vec2 concentric_disk(Vec2 u);
 
