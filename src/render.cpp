@@ -80,6 +80,18 @@ struct Job {
   Color background;
 };
 
+// Where in its pixel a sample with the pattern's point u lies, for the pixel filter (pixel_sample_offset's second
+// half).
+Vec2 filtered_offset(const RenderOptions& options, Vec2 u) {
+  if (options.filter == PixelFilter::box) return u;
+  // Truncated isotropic Gaussian by inverting its radial CDF 1 − exp(−r²/2σ²) on [0, 3σ].
+  const float sigma = options.gaussian_sigma;
+  const float tail = 1.0f - std::exp(-4.5f);  // CDF at r = 3σ
+  const float r = sigma * std::sqrt(-2.0f * std::log(1.0f - u.x * tail));
+  const float phi = 2.0f * kPi * u.y;
+  return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
+}
+
 template <typename T>
 void fill_prefix(std::vector<T>& v, size_t n, T value) {
   if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
@@ -301,14 +313,7 @@ namespace phongrt {
 
 Vec2 pixel_sample_offset(const RenderOptions& options, uint32_t x, uint32_t y, uint32_t s) {
   if (options.spp == 1) return Vec2(0.5f);
-  const Vec2 u = sobol_owen_2d(s, pattern_seed(x, y, SampleDimension::pixel, 0, options.seed));
-  if (options.filter == PixelFilter::box) return u;
-  // Truncated isotropic Gaussian by inverting its radial CDF 1 − exp(−r²/2σ²) on [0, 3σ].
-  const float sigma = options.gaussian_sigma;
-  const float tail = 1.0f - std::exp(-4.5f);  // CDF at r = 3σ
-  const float r = sigma * std::sqrt(-2.0f * std::log(1.0f - u.x * tail));
-  const float phi = 2.0f * kPi * u.y;
-  return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
+  return filtered_offset(options, sobol_owen_2d(s, pattern_seed(x, y, SampleDimension::pixel, 0, options.seed)));
 }
 
 void validate_render_options(const RenderOptions& options) {

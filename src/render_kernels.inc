@@ -54,8 +54,18 @@ void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPack
     t.active.lanes[lane] = px < x1 && py < y1 ? -1 : 0;
     t.offset[lane] = Vec2(0.5f);  // pixel_sample_offset at one sample per pixel
   }
-  for (int lane = 0; spp > 1 && lane < W; ++lane) {
-    if (t.active.lanes[lane]) t.offset[lane] = pixel_sample_offset(options, t.pixel_x[lane], t.pixel_y[lane], s);
+  if (spp > 1) {  // pixel_sample_offset of the active lanes, their Sobol points a packet at a time
+    uint32_t index[W], seed[W];
+    float u[W], v[W];
+#pragma omp simd
+    for (int lane = 0; lane < W; ++lane) {
+      index[lane] = static_cast<uint32_t>(s);
+      seed[lane] = pattern_seed(t.pixel_x[lane], t.pixel_y[lane], SampleDimension::pixel, 0, options.seed);
+    }
+    sobol_owen_2d_lanes(W, index, seed, u, v);
+    for (int lane = 0; lane < W; ++lane) {
+      if (t.active.lanes[lane]) t.offset[lane] = filtered_offset(options, Vec2(u[lane], v[lane]));
+    }
   }
   if (job.hits) {  // what each sample sees is given. Misses and inactive lanes: instance kNoId.
     for (int lane = 0; lane < W; ++lane) {

@@ -201,16 +201,25 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
                      uint64_t& shadow_rays) {
   const ShadingOptions& options = context.options;
   float open[W] = {};
+  uint32_t seed[W], index[W];  // the lanes' patterns, one seed for all their samples
+#pragma omp simd
+  for (int lane = 0; lane < W; ++lane) {
+    seed[lane] = pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane], SampleDimension::ambient_occlusion, 0,
+                              context.seed);
+  }
   for (int j = 0; j < options.ao_samples; ++j) {
     RayPacket<W> rays;
     LaneMask<W> traced;
+    float su[W], sv[W];  // sobol_owen_2d(sample · ao_samples + j, seed), a packet's points at once
+    for (int lane = 0; lane < W; ++lane) {
+      index[lane] = batch.sample_index[lane] * static_cast<uint32_t>(options.ao_samples) + static_cast<uint32_t>(j);
+    }
+    sobol_owen_2d_lanes(W, index, seed, su, sv);
     for (int lane = 0; lane < W; ++lane) {
       if (!batch.active.lanes[lane]) continue;
       const SurfacePoint sp = batch.surface.point(lane);
       const Vec3 n = mode_normal(sp, options.mode);
-      const Vec2 u = sobol_owen_2d(batch.sample_index[lane] * options.ao_samples + j,
-                                   pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane],
-                                                SampleDimension::ambient_occlusion, 0, context.seed));
+      const Vec2 u(su[lane], sv[lane]);
       const Vec3 dir = cosine_hemisphere(n, u);
       if (glm::dot(dir, sp.geometric_normal) <= 0.0f) continue;  // below the true surface: occluded
       Ray ray;
@@ -324,14 +333,26 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       const bool area = is_area_light(light);
       Vec2 u[W];
       for (int lane = 0; lane < W; ++lane) u[lane] = Vec2(0.5f);  // what shadow_sample_point gives a light without extent
+      // shadow_sample_point's patterns: one seed per lane for all of the light's samples, a packet's points at once.
+      uint32_t seed[W], index[W];
+      if (area) {
+#pragma omp simd
+        for (int lane = 0; lane < W; ++lane) {
+          seed[lane] = pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane], SampleDimension::shadow,
+                                    static_cast<uint32_t>(l), context.seed);
+        }
+      }
       for (int j = 0; j < samples; ++j) {
         RayPacket<W> rays;
         LaneMask<W> traced;
         ContributionLanes c;
-        for (int lane = 0; area && lane < W; ++lane) {
-          if (!active[lane]) continue;
-          u[lane] = shadow_sample_point(light, samples, batch.pixel_x[lane], batch.pixel_y[lane],
-                                        batch.sample_index[lane], j, static_cast<uint32_t>(l), context.seed);
+        if (area) {
+          float su[W], sv[W];
+          for (int lane = 0; lane < W; ++lane) {
+            index[lane] = batch.sample_index[lane] * static_cast<uint32_t>(samples) + static_cast<uint32_t>(j);
+          }
+          sobol_owen_2d_lanes(W, index, seed, su, sv);
+          for (int lane = 0; lane < W; ++lane) u[lane] = active[lane] ? Vec2(su[lane], sv[lane]) : u[lane];
         }
         illuminate_lanes<W>(active, surface, evaluations, options.normalization, light, uniform, u, options.mode, c);
         if (trace) {
