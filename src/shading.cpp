@@ -169,6 +169,24 @@ Vec2 shadow_sample_point(const Light& light, int count, uint32_t x, uint32_t y, 
                        pattern_seed(x, y, SampleDimension::shadow, light_index, seed));
 }
 
+void shadow_sample_points(const Light& light, int count, uint32_t x, uint32_t y, uint32_t s, int j0, int n,
+                          uint32_t light_index, uint32_t seed, Vec2* u) {
+  n = std::clamp(n, 0, kMaxLanes);
+  if (!is_area_light(light)) {
+    std::fill(u, u + n, Vec2(0.5f));
+    return;
+  }
+  uint32_t index[kMaxLanes], seeds[kMaxLanes];
+  float su[kMaxLanes], sv[kMaxLanes];
+  const uint32_t pattern = pattern_seed(x, y, SampleDimension::shadow, light_index, seed);
+  for (int k = 0; k < n; ++k) {
+    index[k] = s * static_cast<uint32_t>(count) + static_cast<uint32_t>(j0 + k);
+    seeds[k] = pattern;
+  }
+  sobol_owen_2d_lanes(n, index, seeds, su, sv);
+  for (int k = 0; k < n; ++k) u[k] = Vec2(su[k], sv[k]);
+}
+
 Ray shadow_ray(const SurfacePoint& sp, const LightSample& ls) {
   return shadow_ray(sp.position, shadow_ray_origin(sp, ls.to_light), ls);
 }

@@ -779,10 +779,8 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
             const int lane = j % kMaxLanes;
             if (lane == 0) {
               const int n = std::min(kMaxLanes, fr.rays - j);
-              for (int k = 0; k < n; ++k) {
-                u[k] = shadow_sample_point(*fr.sun, fr.rays, cs.pixel % static_cast<uint32_t>(width),
-                                           cs.pixel / static_cast<uint32_t>(width), cs.sample, j + k, 0, seed);
-              }
+              shadow_sample_points(*fr.sun, fr.rays, cs.pixel % static_cast<uint32_t>(width),
+                                   cs.pixel / static_cast<uint32_t>(width), cs.sample, j, n, 0, seed, u);
               sample_light_lanes(*fr.sun, n, all, origin, u, fr.directions);
             }
             to_light = Vec3(fr.directions.to_light[0][lane], fr.directions.to_light[1][lane],
@@ -1045,10 +1043,8 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
               for (int lane = 0; lane < std::min(rays, kMaxLanes); ++lane) set_cached_lane(cache, hits, mode, ray_surface, ray_params, lane, c);
               for (int j0 = 0; j0 < rays; j0 += kMaxLanes) {
                 const int n = std::min(kMaxLanes, rays - j0);
-                for (int k = 0; k < n; ++k) {
-                  ray_u[k] = shadow_sample_point(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
-                                                 static_cast<uint32_t>(s), j0 + k, 0, render.seed);
-                }
+                shadow_sample_points(sun, rays, static_cast<uint32_t>(x), static_cast<uint32_t>(y),
+                                     static_cast<uint32_t>(s), j0, n, 0, render.seed, ray_u);
                 illuminate_packet(n, ray_surface, ray_params, sun, ray_u, viewer, mode, ray_light);
                 for (int k = 0; k < n; ++k, ++e) {
                   ShadowSample& ss = shadow[e];

@@ -103,6 +103,11 @@ int shadow_ray_count(const Light& light);
 Vec2 shadow_sample_point(const Light& light, int count, uint32_t x, uint32_t y, uint32_t s, int j,
                          uint32_t light_index, uint32_t seed);
 
+/// shadow_sample_point() of rays j0 .. j0 + n − 1 (n ≤ kMaxLanes) of one pixel sample, into u[0 .. n): the same
+/// points, computed together.
+void shadow_sample_points(const Light& light, int count, uint32_t x, uint32_t y, uint32_t s, int j0, int n,
+                          uint32_t light_index, uint32_t seed, Vec2* u);
+
 /// The shadow ray from the hit towards the light sample `ls` (seen from sp.position): it starts off the
 /// surface (shadow_ray_origin) and ends just short of the light's sample point; to infinity for distant lights.
 Ray shadow_ray(const SurfacePoint& sp, const LightSample& ls);
