@@ -15,6 +15,7 @@ target_link_libraries(phongrt_microbench PRIVATE phongrt_lib phongrt_warnings be
 
 if(PHONGRT_BUILD_TESTS)
   add_test(NAME bench_smoke COMMAND phongrt_bench --smoke)
+  add_test(NAME bench_smoke_antialiased COMMAND phongrt_bench --smoke --spp 4 --models "")
   add_test(NAME microbench_smoke COMMAND phongrt_microbench --benchmark_min_time=0.001)
 endif()
 

@@ -3,6 +3,7 @@
 
 #include "phongrt/camera.h"
 #include "phongrt/error.h"
+#include "phongrt/render.h"
 
 #include <embree3/rtcore.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -38,8 +39,8 @@ struct Counts {
 };
 
 template <int W>
-void trace_tile(RTCScene scene, const CameraRays& cam, const Light* light, int x0, int y0, int x1, int y1,
-                Counts& counts) {
+void trace_tile(RTCScene scene, const CameraRays& cam, const Light* light, const CeilingOptions& options, int x0,
+                int y0, int x1, int y1, Counts& counts) {
   constexpr int BW = 4, BH = W / 4;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
@@ -51,62 +52,86 @@ void trace_tile(RTCScene scene, const CameraRays& cam, const Light* light, int x
   alignas(64) typename Packet<W>::RayT shadow{};
   alignas(64) int valid[W];
   alignas(64) int shadow_valid[W];
+  const int spp = options.offsets ? options.spp : 1;
   for (int by = y0; by < y1; by += BH) {
     for (int bx = x0; bx < x1; bx += BW) {
-      for (int lane = 0; lane < W; ++lane) {
-        const int px = bx + lane % BW, py = by + lane / BW;
-        valid[lane] = (px < x1 && py < y1) ? -1 : 0;
-        if (!valid[lane]) continue;
-        const Ray ray = generate_ray(cam, Vec2(px + 0.5f, py + 0.5f));
-        rh.ray.org_x[lane] = ray.origin.x, rh.ray.org_y[lane] = ray.origin.y, rh.ray.org_z[lane] = ray.origin.z;
-        rh.ray.dir_x[lane] = ray.direction.x, rh.ray.dir_y[lane] = ray.direction.y, rh.ray.dir_z[lane] = ray.direction.z;
-        rh.ray.tnear[lane] = ray.tnear;
-        rh.ray.tfar[lane] = ray.tfar;
-        rh.ray.time[lane] = 0.0f;
-        rh.ray.mask[lane] = 0xffffffffu;
-        rh.ray.flags[lane] = 0;
-        rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
-        ++counts.primary;
-      }
-      Packet<W>::intersect(valid, scene, &context, &rh);
-      if (!light) continue;
-      bool any = false;
-      for (int lane = 0; lane < W; ++lane) {
-        shadow_valid[lane] = 0;
-        if (!valid[lane] || rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
-        const Vec3 d(rh.ray.dir_x[lane], rh.ray.dir_y[lane], rh.ray.dir_z[lane]);
-        const Vec3 p = Vec3(rh.ray.org_x[lane], rh.ray.org_y[lane], rh.ray.org_z[lane]) + rh.ray.tfar[lane] * d;
-        Vec3 ng = glm::normalize(Vec3(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]));
-        if (glm::dot(ng, d) > 0.0f) ng = -ng;
-        Vec3 to_light;
-        float tfar = kInfinity;
-        if (const auto* sun = std::get_if<DirectionalLight>(&light->shape)) {
-          to_light = -glm::normalize(sun->direction);
-        } else {
-          const Vec3 target = std::get<PointLight>(light->shape).position;
-          to_light = target - p;
-          tfar = 1.0f - 1e-4f;
+      for (int s = 0; s < spp; ++s) {
+        for (int lane = 0; lane < W; ++lane) {
+          const int px = bx + lane % BW, py = by + lane / BW;
+          valid[lane] = (px < x1 && py < y1) ? -1 : 0;
+          if (!valid[lane]) continue;
+          const Vec2 offset = options.offsets
+                                  ? (*options.offsets)[(static_cast<size_t>(py) * options.width + px) * spp + s]
+                                  : Vec2(0.5f);
+          const Ray ray = generate_ray(cam, Vec2(static_cast<float>(px), static_cast<float>(py)) + offset);
+          rh.ray.org_x[lane] = ray.origin.x, rh.ray.org_y[lane] = ray.origin.y, rh.ray.org_z[lane] = ray.origin.z;
+          rh.ray.dir_x[lane] = ray.direction.x, rh.ray.dir_y[lane] = ray.direction.y;
+          rh.ray.dir_z[lane] = ray.direction.z;
+          rh.ray.tnear[lane] = ray.tnear;
+          rh.ray.tfar[lane] = ray.tfar;
+          rh.ray.time[lane] = 0.0f;
+          rh.ray.mask[lane] = 0xffffffffu;
+          rh.ray.flags[lane] = 0;
+          rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+          rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+          ++counts.primary;
         }
-        if (glm::dot(ng, to_light) <= 0.0f) continue;  // faces away: the renderer traces nothing either
-        const Vec3 o = p + ng * (max_abs_component(p) * 0x1.0p-15f);
-        shadow.org_x[lane] = o.x, shadow.org_y[lane] = o.y, shadow.org_z[lane] = o.z;
-        shadow.dir_x[lane] = to_light.x, shadow.dir_y[lane] = to_light.y, shadow.dir_z[lane] = to_light.z;
-        shadow.tnear[lane] = 0.0f;
-        shadow.tfar[lane] = tfar;
-        shadow.time[lane] = 0.0f;
-        shadow.mask[lane] = 0xffffffffu;
-        shadow.flags[lane] = 0;
-        shadow_valid[lane] = -1;
-        any = true;
-        ++counts.shadow;
+        Packet<W>::intersect(valid, scene, &context, &rh);
+        if (!light) continue;
+        bool any = false;
+        for (int lane = 0; lane < W; ++lane) {
+          shadow_valid[lane] = 0;
+          if (!valid[lane] || rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
+          const Vec3 d(rh.ray.dir_x[lane], rh.ray.dir_y[lane], rh.ray.dir_z[lane]);
+          const Vec3 p = Vec3(rh.ray.org_x[lane], rh.ray.org_y[lane], rh.ray.org_z[lane]) + rh.ray.tfar[lane] * d;
+          Vec3 ng = glm::normalize(Vec3(rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]));
+          if (glm::dot(ng, d) > 0.0f) ng = -ng;
+          Vec3 to_light;
+          float tfar = kInfinity;
+          if (const auto* sun = std::get_if<DirectionalLight>(&light->shape)) {
+            to_light = -glm::normalize(sun->direction);
+          } else {
+            const Vec3 target = std::get<PointLight>(light->shape).position;
+            to_light = target - p;
+            tfar = 1.0f - 1e-4f;
+          }
+          if (glm::dot(ng, to_light) <= 0.0f) continue;  // faces away: the renderer traces nothing either
+          const Vec3 o = p + ng * (max_abs_component(p) * 0x1.0p-15f);
+          shadow.org_x[lane] = o.x, shadow.org_y[lane] = o.y, shadow.org_z[lane] = o.z;
+          shadow.dir_x[lane] = to_light.x, shadow.dir_y[lane] = to_light.y, shadow.dir_z[lane] = to_light.z;
+          shadow.tnear[lane] = 0.0f;
+          shadow.tfar[lane] = tfar;
+          shadow.time[lane] = 0.0f;
+          shadow.mask[lane] = 0xffffffffu;
+          shadow.flags[lane] = 0;
+          shadow_valid[lane] = -1;
+          any = true;
+          ++counts.shadow;
+        }
+        if (any) Packet<W>::occluded(shadow_valid, scene, &context, &shadow);
       }
-      if (any) Packet<W>::occluded(shadow_valid, scene, &context, &shadow);
     }
   }
 }
 
 }  // namespace
+
+std::vector<Vec2> sample_offsets(int width, int height, int spp) {
+  RenderOptions render;
+  render.width = width;
+  render.height = height;
+  render.spp = spp;
+  std::vector<Vec2> offsets(static_cast<size_t>(width) * height * spp);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      for (int s = 0; s < spp; ++s) {
+        offsets[(static_cast<size_t>(y) * width + x) * spp + s] =
+            pixel_sample_offset(render, static_cast<uint32_t>(x), static_cast<uint32_t>(y), static_cast<uint32_t>(s));
+      }
+    }
+  }
+  return offsets;
+}
 
 CeilingScene::CeilingScene(const Scene& scene, const CeilingOptions& options) {
   const auto start = Clock::now();
@@ -162,9 +187,9 @@ CeilingResult CeilingScene::trace(const Scene& scene, const Camera& camera, cons
             const int x0 = static_cast<int>(t % tiles_x) * tile, y0 = static_cast<int>(t / tiles_x) * tile;
             const int x1 = std::min(x0 + tile, options.width), y1 = std::min(y0 + tile, options.height);
             if (options.packet_width == 16) {
-              trace_tile<16>(static_cast<RTCScene>(scene_), cam, light, x0, y0, x1, y1, counts.local());
+              trace_tile<16>(static_cast<RTCScene>(scene_), cam, light, options, x0, y0, x1, y1, counts.local());
             } else {
-              trace_tile<8>(static_cast<RTCScene>(scene_), cam, light, x0, y0, x1, y1, counts.local());
+              trace_tile<8>(static_cast<RTCScene>(scene_), cam, light, options, x0, y0, x1, y1, counts.local());
             }
           }
         },

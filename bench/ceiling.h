@@ -1,11 +1,12 @@
-// ceiling.h — the throughput ceiling: the renderer's own rays (pixel-centre camera rays in 4×4 or 4×2
-// packets per 16×16 tile, then one shadow ray per hit facing the light) cast with bare Embree calls,
-// with no surface records, no shading and no film. render / ceiling is what the renderer adds.
+// ceiling.h — the throughput ceiling: the renderer's own rays (camera rays in 4×4 or 4×2 packets per 16×16
+// tile, each block's pixel samples in turn, then one shadow ray per hit facing the light) cast with bare Embree
+// calls, with no surface records, no shading and no film. render / ceiling is what the renderer adds.
 #pragma once
 
 #include "phongrt/scene.h"
 
 #include <cstdint>
+#include <vector>
 
 namespace phongrt::bench {
 
@@ -16,7 +17,15 @@ struct CeilingOptions {
   bool shadows = true;
   bool robust = true;
   bool compact = false;
+  /// Samples per pixel. Above 1 the camera rays go through `offsets` (sample_offsets(): the renderer's pixel
+  /// sample positions, computed beforehand so the ceiling's time is Embree's alone).
+  int spp = 1;
+  const std::vector<Vec2>* offsets = nullptr;
 };
+
+/// pixel_sample_offset() of every pixel sample of a width × height image at `spp` samples with the renderer's
+/// default pixel filter and seed, at [(y · width + x) · spp + s].
+std::vector<Vec2> sample_offsets(int width, int height, int spp);
 
 struct CeilingResult {
   double build_seconds = 0.0;

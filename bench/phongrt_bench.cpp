@@ -89,6 +89,7 @@ struct Row {
 struct Settings {
   int width = 1920, height = 1080, frames = 5;
   int threads = 0;        // 0 = all
+  int spp = 1;            // the renders' samples per pixel; the ceiling casts the same camera rays
   bool cpu_time = false;  // time by the process's CPU seconds instead of the wall clock
   bool memory = true;
   std::string self;
@@ -140,6 +141,11 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   ceiling_options.height = settings.height;
   ceiling_options.packet_width = Accel::native_packet_width();
   ceiling_options.threads = settings.threads;
+  // Above one sample the renderer's pixel sample positions, computed here so that the ceiling times Embree only.
+  const std::vector<Vec2> offsets = settings.spp > 1 ? sample_offsets(settings.width, settings.height, settings.spp)
+                                                     : std::vector<Vec2>{};
+  ceiling_options.spp = settings.spp;
+  ceiling_options.offsets = settings.spp > 1 ? &offsets : nullptr;
   const CeilingScene ceiling(scene, ceiling_options);
   CeilingOptions ceiling_primary_options = ceiling_options;
   ceiling_primary_options.shadows = false;
@@ -149,6 +155,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   options.width = settings.width;
   options.height = settings.height;
   options.threads = settings.threads;
+  options.spp = settings.spp;
   RenderOptions primary_only = options;
   primary_only.shading.shadows = false;
   RenderOptions with_aovs = options;
@@ -203,8 +210,8 @@ std::string si(size_t n) {
 }
 
 void print_table(const std::vector<Row>& rows, const Settings& settings) {
-  fmt::print("\n{}x{}, 1 spp, 1 light, packets of {}, {} threads; medians of {} frames{}\n\n", settings.width,
-             settings.height, Accel::native_packet_width(),
+  fmt::print("\n{}x{}, {} spp, 1 light, packets of {}, {} threads; medians of {} frames{}\n\n", settings.width,
+             settings.height, settings.spp, Accel::native_packet_width(),
              settings.threads > 0 ? settings.threads : tbb::this_task_arena::max_concurrency(), settings.frames,
              settings.cpu_time ? ", timed in process CPU seconds (ms/frame = CPU ms)" : "");
   fmt::print("| scene | triangles | BVH build s | BVH MiB | ms/frame | Mrays/s | primary Mrays/s | shadow Mrays/s | "
@@ -320,6 +327,9 @@ int main(int argc, char** argv) {
   app.add_option("--json", json, "Also write the results as JSON");
   app.add_flag("!--no-memory", settings.memory, "Skip the peak-memory child processes");
   app.add_option("--threads", settings.threads, "Threads for the ceiling and the renders (0 = all)")->capture_default_str();
+  app.add_option("--spp", settings.spp, "Samples per pixel of the renders; the ceiling casts the same camera rays")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
   app.add_flag("--cpu-time", settings.cpu_time, "Time by process CPU seconds (robust on a shared machine; no scaling run)");
   app.add_option("--models", models, "Folder of real glTF models: the largest are load-timed ('' = none)")
       ->capture_default_str();
