@@ -1,15 +1,21 @@
 #!/usr/bin/env bash
 # Paired rounds of two phongrt_bench binaries (two builds of phongrt), for comparing them on a shared machine whose
 # speed changes from minute to minute. Usage:
-#   bench/ab_rounds.sh A_BENCH B_BENCH [SCENES [ROUNDS [WIDTH HEIGHT]]]
+#   bench/ab_rounds.sh A_BENCH B_BENCH [SCENES [ROUNDS [WIDTH HEIGHT]]] [-- MORE BENCH OPTIONS]
 #   e.g. bench/ab_rounds.sh /tmp/base/phongrt_bench build/release/bench/phongrt_bench terrain:1M,hall:300k 6
+#        bench/ab_rounds.sh A B terrain:1M 4 960 540 -- --spp 4
 # Defaults: terrain:1M,spheres:1M,hall:300k, 6 rounds, 960×540. Each round runs both binaries once (A then B, then B
 # then A in the next round), one thread, CPU time, 5 frames, no memory runs and no models. Printed per scene, as
 # medians over the rounds: each binary's render / ceiling and all AOVs / ceiling (measured frame by frame inside one
 # process, so they survive a change of the host's speed between runs), and B/A of ms per frame (which does not:
 # trust it only when the rounds' own ms agree). Needs python3 for the medians.
 set -euo pipefail
-usage() { echo "usage: $0 A_BENCH B_BENCH [SCENES [ROUNDS [WIDTH HEIGHT]]]" >&2; exit 2; }
+usage() { echo "usage: $0 A_BENCH B_BENCH [SCENES [ROUNDS [WIDTH HEIGHT]]] [-- MORE BENCH OPTIONS]" >&2; exit 2; }
+positional=()
+while [[ $# -gt 0 && $1 != -- ]]; do positional+=("$1"); shift; done
+[[ $# -gt 0 ]] && shift  # the --
+more=("$@")
+set -- "${positional[@]}"
 [[ $# -ge 2 && $# -le 6 && $# -ne 5 ]] || usage
 a=$1 b=$2 scenes=${3:-terrain:1M,spheres:1M,hall:300k} rounds=${4:-6} width=${5:-960} height=${6:-540}
 for bin in "$a" "$b"; do
@@ -26,7 +32,7 @@ for ((r = 0; r < rounds; ++r)); do
     bin=$a
     [[ $side == b ]] && bin=$b
     "$bin" --scenes "$scenes" --width "$width" --height "$height" --frames 5 --threads 1 --cpu-time --no-memory \
-      --models '' --json "$out/$side.$r.json" >/dev/null 2>"$out/log" || { cat "$out/log" >&2; exit 1; }
+      --models '' --json "$out/$side.$r.json" "${more[@]}" >/dev/null 2>"$out/log" || { cat "$out/log" >&2; exit 1; }
   done
   echo "round $((r + 1)) of $rounds done" >&2
 done
