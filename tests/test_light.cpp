@@ -1,8 +1,11 @@
 // Light sampling: glTF range window and cone falloff at their defining angles, sphere-light cones,
 // directional lights, one-sided area emitters.
 #include "phongrt/light.h"
+#include "phongrt/shading.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 namespace phongrt {
 namespace {
@@ -81,6 +84,34 @@ TEST(Light, QuadAndDiskEmitFromTheirFrontSideOnly) {
   EXPECT_NEAR(on_light.y, 3.0f, 1e-5f);
   EXPECT_LE(std::hypot(on_light.x, on_light.z), 1.0f + 1e-5f);
   EXPECT_EQ(sample_light(disk, Vec3(0, 5, 0), Vec2(0.5f)).radiance.r, 0.0f);
+}
+
+TEST(Light, ShadowSamplePointsAreTheSingleRaysPoints) {
+  // shadow_sample_points gives rays j0 .. j0 + n - 1 of one pixel sample together; each must be the point
+  // shadow_sample_point gives that ray alone: for area lights and the sun's disc the Sobol points, for a light
+  // without extent the centre.
+  Light quad;
+  quad.shape = QuadLight{Vec3(-1, 3, -1), Vec3(2, 0, 0), Vec3(0, 0, 2)};
+  Light sun;
+  sun.shape = DirectionalLight{Vec3(0.3f, -1.0f, 0.2f), 0.0093f};
+  Light point;
+  point.shape = PointLight{Vec3(0, 4, 0)};
+  for (const Light* light : {&quad, &sun, &point}) {
+    for (const int count : {1, 5, 16, 40}) {
+      for (int j0 = 0; j0 < count; j0 += kMaxLanes) {
+        const int n = std::min(kMaxLanes, count - j0);
+        Vec2 u[kMaxLanes];
+        shadow_sample_points(*light, count, 17, 3, 2, j0, n, 1, 99, u);
+        for (int k = 0; k < n; ++k) {
+          EXPECT_EQ(u[k], shadow_sample_point(*light, count, 17, 3, 2, j0 + k, 1, 99)) << count << " rays, ray " << j0 + k;
+        }
+      }
+    }
+  }
+  Vec2 u[2];
+  shadow_sample_points(quad, 8, 1, 2, 0, 0, 2, 0, 5, u);
+  EXPECT_NE(u[0], u[1]);  // distinct rays, distinct points
+  EXPECT_NE(u[0], Vec2(0.5f));
 }
 
 }  // namespace
