@@ -174,21 +174,17 @@ PHONGRT_TARGET_AVX512 inline void store_lanes(__mmask16 on, uint32_t* to, __m512
   _mm512_storeu_si512(to, _mm512_maskz_mov_epi32(on, ids));
 }
 
-// Rows of three 32-bit values, lane i's at base + 3·index[i], as the arrays of their first, second and third
-// values: one 12-byte masked load per lane (nothing read past the row) and a 4×4 transpose per 128-bit block.
-// On Zen 5 that takes a third of the time of three 16-lane gathers (17 against 50 ns for nine rows' worth).
-PHONGRT_TARGET_AVX512 inline __m128 load_row3(const float* values, uint32_t index) {
-  return _mm_maskz_loadu_ps(0x7, values + 3 * static_cast<size_t>(index));
-}
+// Rows of three 32-bit values, lane i's at row(i), as the arrays of their first, second and third values: one
+// 12-byte masked load per lane (nothing read past the row) and a 4×4 transpose per 128-bit block. On Zen 5 that
+// takes a third of the time of three 16-lane gathers (17 against 50 ns for nine rows' worth).
+PHONGRT_TARGET_AVX512 inline __m128 load_row3(const float* row) { return _mm_maskz_loadu_ps(0x7, row); }
 
-PHONGRT_TARGET_AVX512 inline void load_rows3(const void* base, const uint32_t* index, __m512 (&columns)[3]) {
-  const auto* values = static_cast<const float*>(base);
+template <class RowOfLane>
+PHONGRT_TARGET_AVX512 inline void load_rows3(RowOfLane row_of, __m512 (&columns)[3]) {
   __m512 slot[4];  // block b of slot[a]: lane 4b + a's row
   for (int a = 0; a < 4; ++a) {
-    const __m512 low = _mm512_insertf32x4(_mm512_zextps128_ps512(load_row3(values, index[a])),
-                                          load_row3(values, index[4 + a]), 1);
-    slot[a] = _mm512_insertf32x4(_mm512_insertf32x4(low, load_row3(values, index[8 + a]), 2),
-                                 load_row3(values, index[12 + a]), 3);
+    const __m512 low = _mm512_insertf32x4(_mm512_zextps128_ps512(load_row3(row_of(a))), load_row3(row_of(4 + a)), 1);
+    slot[a] = _mm512_insertf32x4(_mm512_insertf32x4(low, load_row3(row_of(8 + a)), 2), load_row3(row_of(12 + a)), 3);
   }
   // Per block: (x0 x1 y0 y1), (z0 z1 w0 w1) from slots 0 and 1, the same of 2 and 3, then pairs of pairs.
   // (The masked forms: g++ 12 warns of an uninitialised value inside the unmasked ones, GCC bug 105593.)
@@ -201,118 +197,235 @@ PHONGRT_TARGET_AVX512 inline void load_rows3(const void* base, const uint32_t* i
   columns[2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, zw01, zw23));
 }
 
-// gather_lanes() in AVX-512 for a packet whose active lanes all hit one untransformed instance (packets mostly
-// do): its index rows, positions and normals by row loads (load_rows3), its barycentrics and directions by
-// permutes, its uvs by 16-lane gathers; or for a packet without an active lane (sky), by stores. The same values
-// in the same places. Returns false, writing nothing, for any other packet.
-PHONGRT_TARGET_AVX512 bool gather_one_instance_avx512(const Scene& scene, int lanes, const int32_t* active,
-                                                      const uint32_t* instance_index, const uint32_t* primitive,
-                                                      const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
-                                                      GatheredLanes& g) {
-  const auto in_range = static_cast<__mmask16>(lanes >= kMaxLanes ? 0xffffu : (1u << lanes) - 1u);
-  const __mmask16 on = _mm512_mask_cmpneq_epi32_mask(in_range, _mm512_maskz_loadu_epi32(in_range, active),
-                                                     _mm512_setzero_si512());
-  const uint32_t shared = on ? instance_index[__builtin_ctz(on)] : kNoId;
-  if (_mm512_mask_cmpneq_epi32_mask(on, _mm512_maskz_loadu_epi32(on, instance_index), broadcast(shared))) return false;
-  if (on == 0) {  // no hit (sky): every lane the unit triangle
-    for (int k = 0; k < 3; ++k) {
-      for (int c = 0; c < 3; ++c) {
-        _mm512_storeu_ps(out.vertex_position[k][c], _mm512_set1_ps(unit_triangle(k, c)));
-        _mm512_storeu_ps(out.vertex_normal[k][c], _mm512_setzero_ps());
-      }
-      _mm512_storeu_ps(out.barycentric[k], _mm512_set1_ps(k == 0 ? 1.0f : 0.0f));
-      _mm512_storeu_ps(g.dir[k], _mm512_set1_ps(k == 2 ? -1.0f : 0.0f));
+// Where each lane's triangle comes from: its mesh's index rows, positions and normals (the positions where the mesh
+// has none: readable, and masked off), and the ids and flags its record carries.
+struct LaneSources {
+  const uint32_t* indices[kMaxLanes];
+  const Vec3* positions[kMaxLanes];
+  const Vec3* normals[kMaxLanes];
+  const Mesh* mesh[kMaxLanes];
+  uint32_t mesh_id[kMaxLanes], material[kMaxLanes], object[kMaxLanes];
+  uint32_t flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
+  __mmask16 has_normals = 0;
+};
+
+// The sources of a packet whose active lanes hit untransformed instances, looked up once per run of lanes on the
+// same instance; inactive lanes take the first active lane's. False for a packet with a transformed instance.
+PHONGRT_TARGET_AVX512 bool untransformed_sources(const Scene& scene, __mmask16 on, const uint32_t* instance_index,
+                                                 LaneSources& src) {
+  const uint32_t first = instance_index[__builtin_ctz(on)];
+  uint32_t looked_up = kNoId;
+  const Instance* instance = nullptr;
+  const Mesh* mesh = nullptr;
+  bool double_sided = false;
+  for (int i = 0; i < kMaxLanes; ++i) {
+    const uint32_t id = (on >> i) & 1 ? instance_index[i] : first;
+    if (id != looked_up) {
+      looked_up = id;
+      instance = &scene.instances[id];
+      if (!instance->identity) return false;
+      mesh = &scene.meshes[instance->mesh];
+      double_sided = scene.materials[mesh->material].double_sided;
     }
-    for (int set = 0; set < 2; ++set) {
-      for (int c = 0; c < 2; ++c) _mm512_storeu_ps(out.uv[set][c], _mm512_setzero_ps());
-    }
-    for (uint32_t* ids : {out.instance, out.mesh, out.primitive, out.material, out.object,
-                          reinterpret_cast<uint32_t*>(g.has_normals), reinterpret_cast<uint32_t*>(g.flips),
-                          reinterpret_cast<uint32_t*>(g.double_sided)}) {
-      _mm512_storeu_si512(ids, _mm512_setzero_si512());
-    }
-    return true;
+    src.indices[i] = mesh->indices.data();
+    src.positions[i] = mesh->positions.data();
+    src.normals[i] = mesh->normals.empty() ? mesh->positions.data() : mesh->normals.data();
+    src.mesh[i] = mesh;
+    src.mesh_id[i] = instance->mesh, src.material[i] = mesh->material, src.object[i] = instance->object;
+    src.flips[i] = instance->flips_winding ? 1 : 0;
+    src.double_sided[i] = double_sided ? 1 : 0;
+    if (!mesh->normals.empty()) src.has_normals |= static_cast<__mmask16>(1u << i);
   }
-  const Instance& instance = scene.instances[shared];
-  const Mesh& mesh = scene.meshes[instance.mesh];
-  // The uvs' gathers address by 32-bit signed element offsets.
-  constexpr size_t kMaxOffset = size_t(1) << 31;
-  if (!instance.identity || 2 * mesh.uvs[0].size() >= kMaxOffset || 2 * mesh.uvs[1].size() >= kMaxOffset) return false;
-  // The triangles' index rows (inactive lanes read triangle 0's, then take vertex 0), then their vertices.
-  uint32_t lane_primitive[kMaxLanes], lane_vertex[3][kMaxLanes];
-  _mm512_storeu_si512(lane_primitive, _mm512_maskz_loadu_epi32(on, primitive));
-  __m512 rows[3];
-  load_rows3(mesh.indices.data(), lane_primitive, rows);
-  __m512i vertex[3];  // the triangle's vertex indices
+  return true;
+}
+
+// Every lane the unit triangle: the records of a packet without a hit (sky).
+PHONGRT_TARGET_AVX512 void gather_no_hit_avx512(SurfaceLanes& out, GatheredLanes& g) {
   for (int k = 0; k < 3; ++k) {
-    vertex[k] = _mm512_maskz_mov_epi32(on, _mm512_castps_si512(rows[k]));
-    _mm512_storeu_si512(lane_vertex[k], vertex[k]);
-  }
-  const bool has_normals = !mesh.normals.empty();
-  for (int k = 0; k < 3; ++k) {
-    __m512 position[3], normal[3];
-    load_rows3(mesh.positions.data(), lane_vertex[k], position);
-    if (has_normals) load_rows3(mesh.normals.data(), lane_vertex[k], normal);
     for (int c = 0; c < 3; ++c) {
-      const __m512 unit = _mm512_set1_ps(unit_triangle(k, c));
-      _mm512_storeu_ps(out.vertex_position[k][c], _mm512_mask_blend_ps(on, unit, position[c]));
-      _mm512_storeu_ps(out.vertex_normal[k][c], has_normals ? _mm512_maskz_mov_ps(on, normal[c]) : _mm512_setzero_ps());
+      _mm512_storeu_ps(out.vertex_position[k][c], _mm512_set1_ps(unit_triangle(k, c)));
+      _mm512_storeu_ps(out.vertex_normal[k][c], _mm512_setzero_ps());
     }
+    _mm512_storeu_ps(out.barycentric[k], _mm512_set1_ps(k == 0 ? 1.0f : 0.0f));
+    _mm512_storeu_ps(g.dir[k], _mm512_set1_ps(k == 2 ? -1.0f : 0.0f));
   }
-  if (lanes == kMaxLanes) {  // the lanes' (u, v) and directions, de-interleaved by permutes
-    const auto* uv = reinterpret_cast<const float*>(bary);
-    const auto* xyz = reinterpret_cast<const float*>(ray_direction);
-    const __m512 uv_low = _mm512_loadu_ps(uv), uv_high = _mm512_loadu_ps(uv + 16);
-    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
-    const __m512 u = _mm512_permutex2var_ps(uv_low, even, uv_high);
-    const __m512 v = _mm512_permutex2var_ps(uv_low, _mm512_add_epi32(even, broadcast(1)), uv_high);
-    const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
-    _mm512_storeu_ps(out.barycentric[0], _mm512_mask_blend_ps(on, one, _mm512_sub_ps(_mm512_sub_ps(one, u), v)));
-    _mm512_storeu_ps(out.barycentric[1], _mm512_maskz_mov_ps(on, u));
-    _mm512_storeu_ps(out.barycentric[2], _mm512_maskz_mov_ps(on, v));
-    // Component c of lane i is float 3i + c: from the first two registers where that is below 32, else the third.
-    const __m512 d0 = _mm512_loadu_ps(xyz), d1 = _mm512_loadu_ps(xyz + 16), d2 = _mm512_loadu_ps(xyz + 32);
-    const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    const __m512i thrice = _mm512_add_epi32(_mm512_add_epi32(lane, lane), lane);
-    for (int c = 0; c < 3; ++c) {
-      const __m512i at = _mm512_add_epi32(thrice, broadcast(static_cast<uint32_t>(c)));
-      const __m512 low = _mm512_permutex2var_ps(d0, at, d1);
-      const __mmask16 high = _mm512_cmpge_epi32_mask(at, broadcast(32));
-      const __m512i pick = _mm512_mask_blend_epi32(high, lane, _mm512_sub_epi32(at, broadcast(16)));
-      const __m512 component = _mm512_permutex2var_ps(low, pick, d2);
-      _mm512_storeu_ps(g.dir[c], _mm512_mask_blend_ps(on, c == 2 ? _mm512_set1_ps(-1.0f) : zero, component));
-    }
-  } else {
+  for (int set = 0; set < 2; ++set) {
+    for (int c = 0; c < 2; ++c) _mm512_storeu_ps(out.uv[set][c], _mm512_setzero_ps());
+  }
+  for (uint32_t* ids : {out.instance, out.mesh, out.primitive, out.material, out.object,
+                        reinterpret_cast<uint32_t*>(g.has_normals), reinterpret_cast<uint32_t*>(g.flips),
+                        reinterpret_cast<uint32_t*>(g.double_sided)}) {
+    _mm512_storeu_si512(ids, _mm512_setzero_si512());
+  }
+}
+
+// The lanes' barycentrics (1 − u − v, u, v) and ray directions; a full packet's de-interleaved by permutes.
+PHONGRT_TARGET_AVX512 inline void gather_barycentrics_avx512(int lanes, __mmask16 on, const Vec2* bary,
+                                                      const Vec3* ray_direction, SurfaceLanes& out, GatheredLanes& g) {
+  if (lanes < kMaxLanes) {
     for (int i = 0; i < kMaxLanes; ++i) {
       const bool lane_on = (on >> i) & 1;
       const Vec3 bi = lane_on ? Vec3(1.0f - bary[i].x - bary[i].y, bary[i].x, bary[i].y) : Vec3(1.0f, 0.0f, 0.0f);
       const Vec3 d = lane_on ? ray_direction[i] : Vec3(0.0f, 0.0f, -1.0f);
       for (int k = 0; k < 3; ++k) out.barycentric[k][i] = bi[k], g.dir[k][i] = d[k];
     }
+    return;
   }
-  for (int set = 0; set < 2; ++set) {
-    for (int c = 0; c < 2; ++c) {
-      __m512 uv = _mm512_setzero_ps();
-      if (!mesh.uvs[set].empty()) {  // interpolate_uv: b0·uv0 + b1·uv1 + b2·uv2, summed left to right
-        for (int k = 0; k < 3; ++k) {
-          const __m512i at = _mm512_add_epi32(_mm512_add_epi32(vertex[k], vertex[k]), broadcast(c));
-          const __m512 term = _mm512_mul_ps(_mm512_loadu_ps(out.barycentric[k]),
-                                            _mm512_mask_i32gather_ps(_mm512_setzero_ps(), on, at,
-                                                                     mesh.uvs[set].data(), 4));
-          uv = k == 0 ? term : _mm512_add_ps(uv, term);
-        }
-      }
-      _mm512_storeu_ps(out.uv[set][c], _mm512_maskz_mov_ps(on, uv));
+  const auto* uv = reinterpret_cast<const float*>(bary);
+  const auto* xyz = reinterpret_cast<const float*>(ray_direction);
+  const __m512 uv_low = _mm512_loadu_ps(uv), uv_high = _mm512_loadu_ps(uv + 16);
+  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  const __m512 u = _mm512_permutex2var_ps(uv_low, even, uv_high);
+  const __m512 v = _mm512_permutex2var_ps(uv_low, _mm512_add_epi32(even, broadcast(1)), uv_high);
+  const __m512 one = _mm512_set1_ps(1.0f), zero = _mm512_setzero_ps();
+  _mm512_storeu_ps(out.barycentric[0], _mm512_mask_blend_ps(on, one, _mm512_sub_ps(_mm512_sub_ps(one, u), v)));
+  _mm512_storeu_ps(out.barycentric[1], _mm512_maskz_mov_ps(on, u));
+  _mm512_storeu_ps(out.barycentric[2], _mm512_maskz_mov_ps(on, v));
+  // Component c of lane i is float 3i + c: from the first two registers where that is below 32, else the third.
+  const __m512 d0 = _mm512_loadu_ps(xyz), d1 = _mm512_loadu_ps(xyz + 16), d2 = _mm512_loadu_ps(xyz + 32);
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i thrice = _mm512_add_epi32(_mm512_add_epi32(lane, lane), lane);
+  for (int c = 0; c < 3; ++c) {
+    const __m512i at = _mm512_add_epi32(thrice, broadcast(static_cast<uint32_t>(c)));
+    const __m512 low = _mm512_permutex2var_ps(d0, at, d1);
+    const __mmask16 high = _mm512_cmpge_epi32_mask(at, broadcast(32));
+    const __m512i pick = _mm512_mask_blend_epi32(high, lane, _mm512_sub_epi32(at, broadcast(16)));
+    const __m512 component = _mm512_permutex2var_ps(low, pick, d2);
+    _mm512_storeu_ps(g.dir[c], _mm512_mask_blend_ps(on, c == 2 ? _mm512_set1_ps(-1.0f) : zero, component));
+  }
+}
+
+// The lanes' triangles (index rows at indices_of(i) + 3·primitive; inactive lanes read triangle 0's, then take
+// vertex 0), then their vertices' positions and the normals of the lanes in `has_normals` (zeros elsewhere), by row
+// loads; or, when the active lanes all hit `one_triangle` (a close or large triangle: about half the packets of
+// the hall), by broadcasts of its three vertices. Inactive lanes hold the unit triangle. `vertex` receives the
+// triangles' vertex indices.
+template <bool one_triangle, class IndicesOf, class PositionsOf, class NormalsOf>
+PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16 has_normals, const uint32_t* primitive,
+                                                         IndicesOf indices_of, PositionsOf positions_of,
+                                                         NormalsOf normals_of, SurfaceLanes& out, __m512i (&vertex)[3]) {
+  uint32_t lane_vertex[3][kMaxLanes];
+  const int first = __builtin_ctz(on);
+  if constexpr (one_triangle) {
+    const uint32_t* row = indices_of(first) + 3 * static_cast<size_t>(primitive[first]);
+    for (int k = 0; k < 3; ++k) vertex[k] = _mm512_maskz_mov_epi32(on, broadcast(row[k]));
+  } else {
+    uint32_t lane_primitive[kMaxLanes];
+    _mm512_storeu_si512(lane_primitive, _mm512_maskz_loadu_epi32(on, primitive));
+    __m512 rows[3];
+    load_rows3([&](int i) { return reinterpret_cast<const float*>(indices_of(i) + 3 * static_cast<size_t>(lane_primitive[i])); },
+               rows);
+    for (int k = 0; k < 3; ++k) vertex[k] = _mm512_maskz_mov_epi32(on, _mm512_castps_si512(rows[k]));
+  }
+  for (int k = 0; k < 3; ++k) _mm512_storeu_si512(lane_vertex[k], vertex[k]);
+  for (int k = 0; k < 3; ++k) {
+    __m512 position[3], normal[3];
+    const uint32_t* at = lane_vertex[k];
+    if constexpr (one_triangle) {
+      const Vec3 p = positions_of(first)[at[first]], n = has_normals ? normals_of(first)[at[first]] : Vec3(0.0f);
+      for (int c = 0; c < 3; ++c) position[c] = _mm512_set1_ps(p[c]), normal[c] = _mm512_set1_ps(n[c]);
+    } else {
+      load_rows3([&](int i) { return reinterpret_cast<const float*>(positions_of(i) + at[i]); }, position);
+      if (has_normals) load_rows3([&](int i) { return reinterpret_cast<const float*>(normals_of(i) + at[i]); }, normal);
+    }
+    for (int c = 0; c < 3; ++c) {
+      const __m512 unit = _mm512_set1_ps(unit_triangle(k, c));
+      _mm512_storeu_ps(out.vertex_position[k][c], _mm512_mask_blend_ps(on, unit, position[c]));
+      _mm512_storeu_ps(out.vertex_normal[k][c], has_normals ? _mm512_maskz_mov_ps(has_normals, normal[c])
+                                                            : _mm512_setzero_ps());
     }
   }
-  store_lanes(on, out.instance, broadcast(shared));
-  store_lanes(on, out.mesh, broadcast(instance.mesh));
+}
+
+// gather_lanes() in AVX-512 for a packet whose active lanes all hit untransformed instances (after
+// bake_single_instances, every instance of a mesh placed once): its index rows, positions and normals by row loads
+// (load_rows3), its barycentrics and directions by permutes; its uvs by 16-lane gathers when the lanes share one
+// instance (packets mostly do), else lane by lane; or for a packet without an active lane (sky), by stores. The
+// same values in the same places. Returns false, writing nothing, for any other packet.
+PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int lanes, const int32_t* active,
+                                                       const uint32_t* instance_index, const uint32_t* primitive,
+                                                       const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out,
+                                                       GatheredLanes& g) {
+  const auto in_range = static_cast<__mmask16>(lanes >= kMaxLanes ? 0xffffu : (1u << lanes) - 1u);
+  const __mmask16 on = _mm512_mask_cmpneq_epi32_mask(in_range, _mm512_maskz_loadu_epi32(in_range, active),
+                                                     _mm512_setzero_si512());
+  if (on == 0) {
+    gather_no_hit_avx512(out, g);
+    return true;
+  }
+  const uint32_t first = instance_index[__builtin_ctz(on)];
+  const __m512i instance_ids = _mm512_maskz_loadu_epi32(on, instance_index);
+  if (!_mm512_mask_cmpneq_epi32_mask(on, instance_ids, broadcast(first))) {
+    const Instance& instance = scene.instances[first];
+    const Mesh& mesh = scene.meshes[instance.mesh];
+    // The uvs' gathers address by 32-bit signed element offsets.
+    constexpr size_t kMaxOffset = size_t(1) << 31;
+    if (!instance.identity || 2 * mesh.uvs[0].size() >= kMaxOffset || 2 * mesh.uvs[1].size() >= kMaxOffset) {
+      return false;
+    }
+    const __mmask16 has_normals = mesh.normals.empty() ? 0 : on;
+    const auto indices = [&](int) { return mesh.indices.data(); };
+    const auto positions = [&](int) { return mesh.positions.data(); };
+    const auto normals = [&](int) { return mesh.normals.data(); };
+    __m512i vertex[3];
+    if (_mm512_mask_cmpneq_epi32_mask(on, _mm512_maskz_loadu_epi32(on, primitive), broadcast(primitive[__builtin_ctz(on)]))) {
+      gather_vertices_avx512<false>(on, has_normals, primitive, indices, positions, normals, out, vertex);
+    } else {
+      gather_vertices_avx512<true>(on, has_normals, primitive, indices, positions, normals, out, vertex);
+    }
+    gather_barycentrics_avx512(lanes, on, bary, ray_direction, out, g);
+    for (int set = 0; set < 2; ++set) {
+      for (int c = 0; c < 2; ++c) {
+        __m512 uv = _mm512_setzero_ps();
+        if (!mesh.uvs[set].empty()) {  // interpolate_uv: b0·uv0 + b1·uv1 + b2·uv2, summed left to right
+          for (int k = 0; k < 3; ++k) {
+            const __m512i at = _mm512_add_epi32(_mm512_add_epi32(vertex[k], vertex[k]), broadcast(c));
+            const __m512 term = _mm512_mul_ps(_mm512_loadu_ps(out.barycentric[k]),
+                                              _mm512_mask_i32gather_ps(_mm512_setzero_ps(), on, at,
+                                                                       mesh.uvs[set].data(), 4));
+            uv = k == 0 ? term : _mm512_add_ps(uv, term);
+          }
+        }
+        _mm512_storeu_ps(out.uv[set][c], _mm512_maskz_mov_ps(on, uv));
+      }
+    }
+    store_lanes(has_normals, reinterpret_cast<uint32_t*>(g.has_normals), broadcast(1));
+    store_lanes(on, out.mesh, broadcast(instance.mesh));
+    store_lanes(on, out.material, broadcast(mesh.material));
+    store_lanes(on, out.object, broadcast(instance.object));
+    store_lanes(on, reinterpret_cast<uint32_t*>(g.flips), broadcast(instance.flips_winding ? 1 : 0));
+    store_lanes(on, reinterpret_cast<uint32_t*>(g.double_sided),
+                broadcast(scene.materials[mesh.material].double_sided ? 1 : 0));
+  } else {  // several instances: each lane through its own mesh
+    LaneSources src;
+    if (!untransformed_sources(scene, on, instance_index, src)) return false;
+    __m512i vertex[3];
+    gather_vertices_avx512<false>(
+        on, on & src.has_normals, primitive, [&](int i) { return src.indices[i]; }, [&](int i) { return src.positions[i]; },
+        [&](int i) { return src.normals[i]; }, out, vertex);
+    gather_barycentrics_avx512(lanes, on, bary, ray_direction, out, g);
+    uint32_t lane_vertex[3][kMaxLanes];
+    for (int k = 0; k < 3; ++k) _mm512_storeu_si512(lane_vertex[k], vertex[k]);
+    for (int i = 0; i < kMaxLanes; ++i) {  // interpolate_uv, lane by lane
+      const bool lane_on = (on >> i) & 1;
+      for (int set = 0; set < 2; ++set) {
+        const std::vector<Vec2>& uvs = src.mesh[i]->uvs[set];
+        const uint32_t v[3] = {lane_vertex[0][i], lane_vertex[1][i], lane_vertex[2][i]};
+        const Vec2 uv = lane_on ? interpolate_uv(uvs, v, Vec3(out.barycentric[0][i], out.barycentric[1][i],
+                                                                out.barycentric[2][i]))
+                                : Vec2(0.0f);
+        out.uv[set][0][i] = uv.x, out.uv[set][1][i] = uv.y;
+      }
+    }
+    store_lanes(on & src.has_normals, reinterpret_cast<uint32_t*>(g.has_normals), broadcast(1));
+    store_lanes(on, out.mesh, _mm512_loadu_si512(src.mesh_id));
+    store_lanes(on, out.material, _mm512_loadu_si512(src.material));
+    store_lanes(on, out.object, _mm512_loadu_si512(src.object));
+    store_lanes(on, reinterpret_cast<uint32_t*>(g.flips), _mm512_loadu_si512(src.flips));
+    store_lanes(on, reinterpret_cast<uint32_t*>(g.double_sided), _mm512_loadu_si512(src.double_sided));
+  }
+  store_lanes(on, out.instance, instance_ids);
   store_lanes(on, out.primitive, _mm512_maskz_loadu_epi32(on, primitive));
-  store_lanes(on, out.material, broadcast(mesh.material));
-  store_lanes(on, out.object, broadcast(instance.object));
-  store_lanes(on, reinterpret_cast<uint32_t*>(g.has_normals), broadcast(has_normals ? 1 : 0));
-  store_lanes(on, reinterpret_cast<uint32_t*>(g.flips), broadcast(instance.flips_winding ? 1 : 0));
-  store_lanes(on, reinterpret_cast<uint32_t*>(g.double_sided), broadcast(scene.materials[mesh.material].double_sided ? 1 : 0));
   return true;
 }
 #endif
@@ -394,7 +507,7 @@ PHONGRT_TARGET_AVX512 void make_surface_points_avx512(const Scene& scene, int la
                                                       const uint32_t* instance, const uint32_t* primitive,
                                                       const Vec2* bary, const Vec3* ray_direction, SurfaceLanes& out) {
   GatheredLanes g;
-  if (!gather_one_instance_avx512(scene, lanes, active, instance, primitive, bary, ray_direction, out, g)) {
+  if (!gather_untransformed_avx512(scene, lanes, active, instance, primitive, bary, ray_direction, out, g)) {
     gather_lanes(scene, lanes, active, instance, primitive, bary, ray_direction, out, g);
   }
   finish_lanes<Isa::avx512>(out, g);

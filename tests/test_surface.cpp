@@ -178,12 +178,14 @@ TEST(Surface, EveryLaneOfAPacketIsTheRecordOfItsHitAlone) {
 }
 
 TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
-  // make_surface_points' AVX-512 form loads a packet on one untransformed instance with vector row loads,
-  // permutes and gathers, writes a packet without hits with vector stores, and falls back to the lane-by-lane
-  // gather otherwise; its records must be the baseline's, bit for bit, in every
-  // lane (inactive ones included): packets on one sphere with normals and both uv sets, on a mesh without
-  // normals, on a double-sided plane seen from both sides, of 8 lanes, across instances (the fallback), and
-  // without any hit (a packet of sky: every lane the unit triangle).
+  // make_surface_points' AVX-512 form loads a packet on untransformed instances with vector row loads and
+  // permutes (uvs by gathers on one instance, lane by lane across several), writes a packet without hits with
+  // vector stores, and falls back to the lane-by-lane gather for a transformed instance; its records must be the
+  // baseline's, bit for bit, in every lane (inactive ones included): packets on one sphere with normals and both
+  // uv sets, on a mesh without normals, on a double-sided plane seen from both sides, of 8 lanes, across the
+  // untransformed instances (with and without normals and uvs, single- and double-sided), across instances one
+  // of which is transformed (the fallback), all on one triangle (broadcast vertices) of a mesh with and one without
+  // normals, and without any hit (a packet of sky: every lane the unit triangle).
   if (!isa_supported(Isa::avx512)) GTEST_SKIP() << "this CPU has no AVX-512";
   Scene scene;
   scene.materials.push_back(test::plain_material(Color(0.5f)));
@@ -202,7 +204,7 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   ASSERT_FALSE(scene.meshes[0].uvs[0].empty());
   int compared = 0;
   for (int lanes : {kMaxLanes, 8, 1}) {
-    for (uint32_t case_index = 0; case_index < 6; ++case_index) {
+    for (uint32_t case_index = 0; case_index < 9; ++case_index) {
       int32_t active[kMaxLanes];
       uint32_t instance[kMaxLanes], primitive[kMaxLanes];
       Vec2 bary[kMaxLanes];
@@ -210,9 +212,14 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
       for (int i = 0; i < kMaxLanes; ++i) {
         const uint32_t lane = static_cast<uint32_t>(i);
         active[i] = case_index == 5 || (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;  // case 5: no hit
-        instance[i] = case_index < 4 ? case_index : lane % 4;  // case 4 mixes the instances
+        // case 4 mixes all the instances, case 6 the three untransformed ones (in runs of one to three lanes)
+        // cases 7 and 8 put every lane on one triangle of the sphere and of the mesh without normals
+        instance[i] = case_index < 4   ? case_index
+                      : case_index == 6 ? (lane * lane / 3) % 3
+                      : case_index > 6  ? case_index - 7
+                                        : lane % 4;
         const size_t triangles = scene.meshes[scene.instances[instance[i]].mesh].triangle_count();
-        primitive[i] = static_cast<uint32_t>((37u * lane + 11u * case_index) % triangles);
+        primitive[i] = static_cast<uint32_t>((case_index > 6 ? 23u : 37u * lane + 11u * case_index) % triangles);
         bary[i] = Vec2(0.05f * static_cast<float>(i % 9), 0.3f + 0.01f * static_cast<float>(i));
         direction[i] = Vec3(0.2f * static_cast<float>(i % 3) - 0.2f, i % 2 ? -1.0f : 1.0f, 0.1f);
       }
@@ -225,7 +232,7 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 18);
+  EXPECT_EQ(compared, 27);
 }
 
 }  // namespace
