@@ -6,6 +6,7 @@
 
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <type_traits>
 #include <vector>
@@ -45,6 +46,23 @@ template <typename T>
 void assign_on_huge_pages(std::vector<T>& v, size_t n, const std::type_identity_t<T>& value) {
   reserve_on_huge_pages(v, n);
   v.assign(n, value);
+}
+
+// Gives v storage for at least `capacity` elements (or its own capacity, if more), keeping its elements: where that
+// storage is 4 MiB or more, fresh storage on huge pages (the elements copied over), else a reserve. A scene's large
+// vertex and index arrays are read at random by the hit records; in 4 KiB pages their TLB misses cost about 1% of a
+// 1M-triangle terrain's frame (docs/performance.md, twenty-first session). Below two huge pages a copy gains little.
+template <typename T>
+void move_to_huge_pages(std::vector<T>& v, size_t capacity = 0) {
+  capacity = std::max(capacity, v.capacity());
+  if (capacity * sizeof(T) < (size_t(4) << 20)) {
+    v.reserve(capacity);
+    return;
+  }
+  std::vector<T> moved;
+  reserve_on_huge_pages(moved, capacity);
+  moved.assign(v.begin(), v.end());
+  v.swap(moved);
 }
 
 }  // namespace phongrt

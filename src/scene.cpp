@@ -2,6 +2,7 @@
 #include "phongrt/scene.h"
 
 #include "phongrt/error.h"
+#include "huge_pages.h"
 
 #include <type_traits>
 #include <utility>
@@ -24,7 +25,10 @@ void bake_single_instances(Scene& scene) {
   for (const Instance& instance : scene.instances) ++uses[instance.mesh];
   for (Mesh& mesh : scene.meshes) {
     for (Vec3& n : mesh.normals) n = safe_normalize(n, Vec3(0.0f));
-    if (!has_embree_padding(mesh)) mesh.positions.reserve(mesh.positions.size() + 1);  // accel shares them
+    move_to_huge_pages(mesh.positions, mesh.positions.size() + 1);  // the accel shares them: has_embree_padding
+    move_to_huge_pages(mesh.normals);
+    move_to_huge_pages(mesh.indices);
+    for (std::vector<Vec2>& uvs : mesh.uvs) move_to_huge_pages(uvs);
   }
   for (Instance& instance : scene.instances) {
     if (instance.identity || uses[instance.mesh] != 1) continue;

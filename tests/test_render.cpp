@@ -278,6 +278,24 @@ TEST(Render, PositionsSharedWithEmbreeOrCopiedGiveTheSameImage) {
   EXPECT_EQ(a.primitive_id, b.primitive_id);
 }
 
+TEST(Render, BakingMovesLargeArraysWithTheirValuesAndPadding) {
+  // bake_single_instances moves arrays of 4 MiB or more to huge pages: a 700×700 plane's 491k positions (5.9 MB),
+  // normals, uvs and 2.9M indices must come out with the same values, and the positions with room for Embree's
+  // 16-byte load. Baking an identity instance changes nothing else.
+  Scene scene;
+  scene.materials.push_back(test::plain_material(Color(0.5f)));
+  add_mesh_object(scene, make_plane(10.0f, 10.0f, 700), Mat4(1.0f), "plane");
+  const Mesh before = scene.meshes[0];
+  ASSERT_GE(before.positions.size() * sizeof(Vec3), size_t(4) << 20);
+  bake_single_instances(scene);
+  const Mesh& after = scene.meshes[0];
+  EXPECT_TRUE(has_embree_padding(after));
+  EXPECT_EQ(after.positions, before.positions);
+  EXPECT_EQ(after.normals, before.normals);
+  EXPECT_EQ(after.uvs[0], before.uvs[0]);
+  EXPECT_EQ(after.indices, before.indices);
+}
+
 TEST(Render, PacketWidthsGiveTheSameImage) {
   const Scene scene = make_default_scene();
   const Accel accel(scene);

@@ -79,7 +79,8 @@ uint32_t add_mesh_object(Scene& scene, Mesh mesh, const Mat4& world_from_object,
 /// winding reversed under a mirror) and gives its instance the identity: hits on such meshes need no
 /// transforms. Also normalises every mesh's vertex normals, zeroing unusable ones (zero, NaN), which
 /// shading then replaces by the face normal. Meshes placed several times stay shared, in object space.
-/// Leaves room for one more position after each mesh's last (see has_embree_padding).
+/// Leaves room for one more position after each mesh's last (see has_embree_padding), and moves arrays of 4 MiB or
+/// more to huge pages.
 void bake_single_instances(Scene& scene);
 
 /// Whether Embree may read the mesh's positions in place: it loads the last vertex with a 16-byte load, so
