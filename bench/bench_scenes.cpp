@@ -2,6 +2,7 @@
 #include "bench_scenes.h"
 
 #include "phongrt/error.h"
+#include "phongrt/scene_load.h"
 #include "phongrt/shapes.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -186,10 +187,21 @@ size_t parse_triangle_count(const std::string& text, const std::string& option) 
   return static_cast<size_t>(value * scale);
 }
 
-Scene make_bench_scene(const std::string& kind_count, const std::string& option) {
-  const size_t colon = kind_count.find(':');
-  if (colon == std::string::npos) throw Error("", option, "expected KIND:COUNT, got '" + kind_count + "'");
-  return make_bench_scene(kind_count.substr(0, colon), parse_triangle_count(kind_count.substr(colon + 1), option));
+Scene make_file_scene(const std::string& path) {
+  Scene scene = load_scene(path).scene;  // baked by the loader
+  if (triangle_count(scene) == 0) throw Error(path, "bench", "the scene has no triangles to trace");
+  if (scene.cameras.empty()) scene.cameras.push_back(auto_frame_camera(scene, 16.0f / 9.0f));
+  scene.cameras.resize(1);
+  scene.lights = {headlight(scene.cameras[0])};
+  return scene;
+}
+
+Scene make_bench_scene(const std::string& spec, const std::string& option) {
+  const size_t colon = spec.find(':');
+  if (colon == std::string::npos) throw Error("", option, "expected KIND:COUNT or file:PATH, got '" + spec + "'");
+  const std::string kind = spec.substr(0, colon), rest = spec.substr(colon + 1);
+  if (kind == "file") return make_file_scene(rest);
+  return make_bench_scene(kind, parse_triangle_count(rest, option));
 }
 
 }  // namespace phongrt::bench

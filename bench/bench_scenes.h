@@ -1,5 +1,6 @@
 // bench_scenes.h — procedural benchmark scenes of a chosen size: a tessellated terrain, a field of
-// icospheres, and an enclosed hall with pillars (architectural depth complexity).
+// icospheres, and an enclosed hall with pillars (architectural depth complexity); and scene files made into
+// benchmark scenes (the real models).
 #pragma once
 
 #include "phongrt/scene.h"
@@ -25,7 +26,12 @@ Scene make_bench_scene(const std::string& kind, size_t triangles);
 /// A triangle count as the benches take it: 1000, 300k, 1M, 2.5M. Throws Error naming `option` otherwise.
 size_t parse_triangle_count(const std::string& text, const std::string& option);
 
-/// make_bench_scene from "KIND:COUNT" (e.g. hall:300k); errors name `option`.
-Scene make_bench_scene(const std::string& kind_count, const std::string& option);
+/// A scene file (glTF, OBJ or JSON, as `phongrt render` loads it) made into a benchmark scene: its first camera, or
+/// one framing the whole scene at 16:9; its lights replaced by the headlight of that camera, so that it is lit by
+/// one directional light like the procedural scenes and the ceiling casts the same shadow rays.
+Scene make_file_scene(const std::string& path);
+
+/// make_bench_scene from "KIND:COUNT" (e.g. hall:300k), or make_file_scene from "file:PATH"; errors name `option`.
+Scene make_bench_scene(const std::string& spec, const std::string& option);
 
 }  // namespace phongrt::bench

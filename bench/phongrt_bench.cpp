@@ -2,8 +2,9 @@
 // renderer against the bare-Embree ceiling on the same rays (render / ceiling), with all AOVs on, 1→2 thread
 // scaling, ms per frame, and peak resident memory per triangle (each scene measured in a child process).
 // Measurements of one scene are interleaved frame by frame, and medians are reported, because the machine
-// is shared and noisy. Also the glTF load throughput (parse + accessor decode, then BVH build) of the largest
-// real models in the shared scenes folder. `--smoke` runs everything tiny, for the test suite.
+// is shared and noisy. The largest real models in the shared scenes folder are measured like the procedural
+// scenes (file:PATH), and their glTF load throughput (parse + accessor decode, then BVH build) is timed. `--smoke`
+// runs everything tiny, for the test suite.
 #include "bench_scenes.h"
 #include "ceiling.h"
 
@@ -33,20 +34,24 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct SceneSpec {
-  std::string kind;
-  size_t triangles = 0;
-  std::string label;
+  std::string spec;   // KIND:COUNT or file:PATH, as make_bench_scene takes it
+  std::string label;  // what the table shows: the spec, or a file's name
 };
+
+SceneSpec scene_spec(const std::string& item) {
+  const size_t colon = item.find(':');
+  if (colon == std::string::npos) throw Error("", "--scenes", "expected KIND:COUNT or file:PATH, got '" + item + "'");
+  if (item.compare(0, colon, "file") == 0) return {item, std::filesystem::path(item.substr(colon + 1)).filename().string()};
+  parse_triangle_count(item.substr(colon + 1), "--scenes");  // a bad count fails before anything is measured
+  return {item, item};
+}
 
 std::vector<SceneSpec> parse_specs(const std::string& list) {
   std::vector<SceneSpec> specs;
   size_t start = 0;
   while (start < list.size()) {
     const size_t end = std::min(list.find(',', start), list.size());
-    const std::string item = list.substr(start, end - start);
-    const size_t colon = item.find(':');
-    if (colon == std::string::npos) throw Error("", "--scenes", "expected KIND:COUNT, got '" + item + "'");
-    specs.push_back({item.substr(0, colon), parse_triangle_count(item.substr(colon + 1), "--scenes"), item});
+    specs.push_back(scene_spec(list.substr(start, end - start)));
     start = end + 1;
   }
   return specs;
@@ -98,7 +103,7 @@ struct Settings {
 // Child mode: build the scene, its BVH and one frame, then report the peak resident set.
 int run_child(const SceneSpec& spec, const Settings& settings) {
   const long baseline = peak_rss_kib();  // the program and its libraries, before any scene data
-  const Scene scene = make_bench_scene(spec.kind, spec.triangles);
+  const Scene scene = make_bench_scene(spec.spec, "--scenes");
   const long with_scene = peak_rss_kib();
   const Accel accel(scene);
   const long with_bvh = peak_rss_kib();
@@ -111,7 +116,7 @@ int run_child(const SceneSpec& spec, const Settings& settings) {
 }
 
 void measure_memory(const SceneSpec& spec, const Settings& settings, Row& row) {
-  const std::string command = fmt::format("'{}' --child '{}' --width {} --height {}", settings.self, spec.label,
+  const std::string command = fmt::format("'{}' --child '{}' --width {} --height {}", settings.self, spec.spec,
                                           settings.width, settings.height);
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
   size_t triangles = 0;
@@ -130,7 +135,7 @@ void measure_memory(const SceneSpec& spec, const Settings& settings, Row& row) {
 Row measure(const SceneSpec& spec, const Settings& settings) {
   Row row;
   row.label = spec.label;
-  const Scene scene = make_bench_scene(spec.kind, spec.triangles);
+  const Scene scene = make_bench_scene(spec.spec, "--scenes");
   row.triangles = triangle_count(scene);
   const Camera& camera = scene.cameras[0];
   const Accel accel(scene);
@@ -320,7 +325,10 @@ int main(int argc, char** argv) {
 #endif
   int model_count = 3;
   bool smoke = false;
-  app.add_option("--scenes", scenes, "Comma-separated KIND:COUNT (kinds: terrain, spheres, hall)")->capture_default_str();
+  app.add_option("--scenes", scenes,
+                 "Comma-separated KIND:COUNT (kinds: terrain, spheres, hall) or file:PATH (a scene file: its first "
+                 "camera or a framing one, lit by a headlight)")
+      ->capture_default_str();
   app.add_option("--width", settings.width)->capture_default_str();
   app.add_option("--height", settings.height)->capture_default_str();
   app.add_option("--frames", settings.frames, "Timed frames per measurement (medians)")->capture_default_str();
@@ -331,9 +339,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 16));
   app.add_flag("--cpu-time", settings.cpu_time, "Time by process CPU seconds (robust on a shared machine; no scaling run)");
-  app.add_option("--models", models, "Folder of real glTF models: the largest are load-timed ('' = none)")
+  app.add_option("--models", models,
+                 "Folder of real glTF models: the largest are measured like the scenes (as file:PATH) and load-timed "
+                 "('' = none)")
       ->capture_default_str();
-  app.add_option("--model-count", model_count, "How many of the largest models to load-time")->capture_default_str();
+  app.add_option("--model-count", model_count, "How many of the largest models to measure")->capture_default_str();
   app.add_flag("--smoke", smoke, "Tiny run of every measurement (for the test suite)");
   app.add_option("--child", child)->group("");  // internal: one scene's peak memory
   CLI11_PARSE(app, argc, argv);
@@ -349,14 +359,17 @@ int main(int argc, char** argv) {
       settings.frames = 1;
       model_count = std::min(model_count, 1);
     }
+    std::vector<SceneSpec> specs = parse_specs(scenes);
+    const std::vector<std::filesystem::path> model_paths = largest_models(models, static_cast<size_t>(std::max(0, model_count)));
+    for (const auto& path : model_paths) specs.push_back(scene_spec("file:" + path.string()));
     std::vector<Row> rows;
-    for (const SceneSpec& spec : parse_specs(scenes)) {
+    for (const SceneSpec& spec : specs) {
       rows.push_back(measure(spec, settings));
       fmt::print(stderr, "measured {}\n", spec.label);
     }
     print_table(rows, settings);
     std::vector<LoadRow> loads;
-    for (const auto& path : largest_models(models, static_cast<size_t>(std::max(0, model_count)))) {
+    for (const auto& path : model_paths) {
       loads.push_back(measure_load(path, settings.frames));
     }
     print_load_table(loads, settings.frames);
