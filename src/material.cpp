@@ -6,6 +6,7 @@ namespace {
 
 // Maps an integer texel coordinate into [0, size) according to the wrap mode.
 int wrap_texel(int i, int size, WrapMode mode) {
+  if (static_cast<unsigned>(i) < static_cast<unsigned>(size)) return i;  // inside: every mode keeps it (no division)
   switch (mode) {
     case WrapMode::clamp_to_edge:
       return std::clamp(i, 0, size - 1);
@@ -81,7 +82,10 @@ MaterialSample evaluate_material(const Material& material, const std::vector<Tex
 }
 
 float blinn_exponent_from_roughness(float roughness) {
-  const double alpha2 = std::pow(static_cast<double>(std::clamp(roughness, 0.0f, 1.0f)), 4.0);
+  // α² = r⁴: r² of a float is exact in a double, so (r²)² is r⁴ rounded once (what pow computes, without its cost:
+  // a glTF metallic-roughness texture asks for this at every shaded point).
+  const double r = std::clamp(roughness, 0.0f, 1.0f), r2 = r * r;
+  const double alpha2 = r2 * r2;
   const double exponent = alpha2 > 0.0 ? 2.0 / alpha2 - 2.0 : 8192.0;
   return static_cast<float>(std::clamp(exponent, 1.0, 8192.0));
 }
