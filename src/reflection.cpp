@@ -158,9 +158,4 @@ Reflection reflect_light(Vec3 normal, Vec3 to_light, Vec3 to_viewer, const Refle
           Color(out.specular[0][0], out.specular[1][0], out.specular[2][0])};
 }
 
-Color ambient_reflection(Color ka, Color ambient_light, LobeNormalization normalization) {
-  const Color term = ka * ambient_light;
-  return normalization == LobeNormalization::three ? term / kPi : term;
-}
-
 }  // namespace phongrt

@@ -68,8 +68,12 @@ void reflect_light_lanes(int lanes, LobeNormalization normalization, const Refle
 /// lanes of a loop vectorise; the lobes' power.
 float lobe_power(float x, float n);
 
-/// The ambient term ka·ia (ka·ia/π under the `three` normalisation, as three.js divides by π).
-Color ambient_reflection(Color ka, Color ambient_light, LobeNormalization normalization);
+/// The ambient term ka·ia (ka·ia/π under the `three` normalisation, as three.js divides by π). Inline: shading
+/// asks for it at every point of a textured material.
+inline Color ambient_reflection(Color ka, Color ambient_light, LobeNormalization normalization) {
+  const Color term = ka * ambient_light;
+  return normalization == LobeNormalization::three ? term / kPi : term;
+}
 
 /// Schlick's approximation of Fresnel reflectance, in three.js's spherical-Gaussian form
 /// F = F0 + (1 − F0)·2^((−5.55473·v·h − 6.98316)·v·h) (Karis 2013, "Real Shading in UE4").
