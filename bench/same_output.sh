@@ -5,8 +5,10 @@
 # Renders every scene in scenes/ under 15 option sets (shading modes, models, profiles, every AOV at 1, 2 and 4
 # samples, ambient occlusion, both packet widths, tiles of 16, 13, 12, 7 and 6) at 320×180, the default scene and the
 # Cornell box at three more sizes, and 12 sun studies (6 option sets × 2 scenes, every file they write), with both
-# binaries, and compares each output byte for byte (JSON files with the output folder's path masked). Prints what
-# differs; exits 1 if anything does. Takes about 2.5 minutes on two cores.
+# binaries, and compares each output byte for byte (JSON files with the output folder's path masked). Where the
+# shared scenes folder (../shared/scenes) is present, also its glTF and OBJ models (textures, wrap modes, alpha,
+# instancing) under 3 option sets. Prints what differs; exits 1 if anything does. Takes about 3 minutes on two
+# cores.
 set -euo pipefail
 [[ $# -eq 2 ]] || { echo "usage: $0 A_PHONGRT B_PHONGRT" >&2; exit 2; }
 a=$1 b=$2
@@ -58,6 +60,18 @@ for size in "322 181" "101 37" "960 540"; do
     same "$out/a/$name" "$out/b/$name" "$scene at ${size/ /x}"
   done
 done
+
+model_sets=("--aov all" "--spp 2 --profile three" "--shading gouraud --packet-width 8")
+if [[ -d ../shared/scenes ]]; then
+  while IFS= read -r model; do
+    for i in "${!model_sets[@]}"; do
+      name=model.$(basename "$model").$i.exr
+      # shellcheck disable=SC2086
+      both "$name" render "$model" -o @OUT@ --width 320 --height 180 ${model_sets[i]}
+      same "$out/a/$name" "$out/b/$name" "$model ${model_sets[i]}"
+    done
+  done < <(find ../shared/scenes -name '*.gltf' -o -name '*.glb' -o -name '*.obj' | sort)
+fi
 
 study_sets=("" "--occluders" "--keep-lights" "--sun-diameter 0.53 --shadow-samples 4" "--spp 2"
             "--shading gouraud --model phong")
