@@ -41,7 +41,9 @@ struct SceneSpec {
 SceneSpec scene_spec(const std::string& item) {
   const size_t colon = item.find(':');
   if (colon == std::string::npos) throw Error("", "--scenes", "expected KIND:COUNT or file:PATH, got '" + item + "'");
-  if (item.compare(0, colon, "file") == 0) return {item, std::filesystem::path(item.substr(colon + 1)).filename().string()};
+  if (item.compare(0, colon, "file") == 0) {
+    return {item, std::filesystem::path(item.substr(colon + 1)).filename().string()};
+  }
   parse_triangle_count(item.substr(colon + 1), "--scenes");  // a bad count fails before anything is measured
   return {item, item};
 }
@@ -360,7 +362,8 @@ int main(int argc, char** argv) {
       model_count = std::min(model_count, 1);
     }
     std::vector<SceneSpec> specs = parse_specs(scenes);
-    const std::vector<std::filesystem::path> model_paths = largest_models(models, static_cast<size_t>(std::max(0, model_count)));
+    const std::vector<std::filesystem::path> model_paths =
+        largest_models(models, static_cast<size_t>(std::max(0, model_count)));
     for (const auto& path : model_paths) specs.push_back(scene_spec("file:" + path.string()));
     std::vector<Row> rows;
     for (const SceneSpec& spec : specs) {

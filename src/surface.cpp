@@ -261,7 +261,8 @@ PHONGRT_TARGET_AVX512 void gather_no_hit_avx512(SurfaceLanes& out, GatheredLanes
 
 // The lanes' barycentrics (1 − u − v, u, v) and ray directions; a full packet's de-interleaved by permutes.
 PHONGRT_TARGET_AVX512 inline void gather_barycentrics_avx512(int lanes, __mmask16 on, const Vec2* bary,
-                                                      const Vec3* ray_direction, SurfaceLanes& out, GatheredLanes& g) {
+                                                             const Vec3* ray_direction, SurfaceLanes& out,
+                                                             GatheredLanes& g) {
   if (lanes < kMaxLanes) {
     for (int i = 0; i < kMaxLanes; ++i) {
       const bool lane_on = (on >> i) & 1;
@@ -301,9 +302,10 @@ PHONGRT_TARGET_AVX512 inline void gather_barycentrics_avx512(int lanes, __mmask1
 // the hall), by broadcasts of its three vertices. Inactive lanes hold the unit triangle. `vertex` receives the
 // triangles' vertex indices.
 template <bool one_triangle, class IndicesOf, class PositionsOf, class NormalsOf>
-PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16 has_normals, const uint32_t* primitive,
-                                                         IndicesOf indices_of, PositionsOf positions_of,
-                                                         NormalsOf normals_of, SurfaceLanes& out, __m512i (&vertex)[3]) {
+PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16 has_normals,
+                                                         const uint32_t* primitive, IndicesOf indices_of,
+                                                         PositionsOf positions_of, NormalsOf normals_of,
+                                                         SurfaceLanes& out, __m512i (&vertex)[3]) {
   uint32_t lane_vertex[3][kMaxLanes];
   const int first = __builtin_ctz(on);
   if constexpr (one_triangle) {
@@ -313,8 +315,9 @@ PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16
     uint32_t lane_primitive[kMaxLanes];
     _mm512_storeu_si512(lane_primitive, _mm512_maskz_loadu_epi32(on, primitive));
     __m512 rows[3];
-    load_rows3([&](int i) { return reinterpret_cast<const float*>(indices_of(i) + 3 * static_cast<size_t>(lane_primitive[i])); },
-               rows);
+    load_rows3(
+        [&](int i) { return reinterpret_cast<const float*>(indices_of(i) + 3 * static_cast<size_t>(lane_primitive[i])); },
+        rows);
     for (int k = 0; k < 3; ++k) vertex[k] = _mm512_maskz_mov_epi32(on, _mm512_castps_si512(rows[k]));
   }
   for (int k = 0; k < 3; ++k) _mm512_storeu_si512(lane_vertex[k], vertex[k]);
@@ -368,7 +371,8 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
     const auto positions = [&](int) { return mesh.positions.data(); };
     const auto normals = [&](int) { return mesh.normals.data(); };
     __m512i vertex[3];
-    if (_mm512_mask_cmpneq_epi32_mask(on, _mm512_maskz_loadu_epi32(on, primitive), broadcast(primitive[__builtin_ctz(on)]))) {
+    const __m512i primitives = _mm512_maskz_loadu_epi32(on, primitive);
+    if (_mm512_mask_cmpneq_epi32_mask(on, primitives, broadcast(primitive[__builtin_ctz(on)]))) {
       gather_vertices_avx512<false>(on, has_normals, primitive, indices, positions, normals, out, vertex);
     } else {
       gather_vertices_avx512<true>(on, has_normals, primitive, indices, positions, normals, out, vertex);
@@ -400,9 +404,10 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
     LaneSources src;
     if (!untransformed_sources(scene, on, instance_index, src)) return false;
     __m512i vertex[3];
-    gather_vertices_avx512<false>(
-        on, on & src.has_normals, primitive, [&](int i) { return src.indices[i]; }, [&](int i) { return src.positions[i]; },
-        [&](int i) { return src.normals[i]; }, out, vertex);
+    const auto indices = [&](int i) { return src.indices[i]; };
+    const auto positions = [&](int i) { return src.positions[i]; };
+    const auto normals = [&](int i) { return src.normals[i]; };
+    gather_vertices_avx512<false>(on, on & src.has_normals, primitive, indices, positions, normals, out, vertex);
     gather_barycentrics_avx512(lanes, on, bary, ray_direction, out, g);
     uint32_t lane_vertex[3][kMaxLanes];
     for (int k = 0; k < 3; ++k) _mm512_storeu_si512(lane_vertex[k], vertex[k]);
