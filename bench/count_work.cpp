@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   std::string scene_spec = "hall:300k";
   int width = 480, height = 270, packet_width = 16, renders = 2;
   bool shadows = true, all_aovs = false;
-  app.add_option("--scene", scene_spec, "KIND:COUNT (terrain, spheres, hall)")->capture_default_str();
+  app.add_option("--scene", scene_spec, "KIND:COUNT (terrain, spheres, hall) or file:PATH")->capture_default_str();
   app.add_option("--width", width)->capture_default_str()->check(CLI::Range(1, 8192));
   app.add_option("--height", height)->capture_default_str()->check(CLI::Range(1, 8192));
   app.add_option("--packet-width", packet_width, "8 or 16")->capture_default_str()->check(CLI::IsMember({8, 16}));

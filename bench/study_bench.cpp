@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
   CLI::App app{"phongrt sun-study benchmark: a study of N steps against N single renders", "study_bench"};
   Settings s;
   bool smoke = false;
-  app.add_option("--scene", s.scene, "'default' or KIND:COUNT (terrain, spheres, hall)")->capture_default_str();
+  app.add_option("--scene", s.scene, "'default', KIND:COUNT (terrain, spheres, hall) or file:PATH")->capture_default_str();
   app.add_option("--width", s.width)->capture_default_str();
   app.add_option("--height", s.height)->capture_default_str();
   app.add_option("--spp", s.spp)->capture_default_str();
