@@ -82,8 +82,9 @@ MaterialSample evaluate_material(const Material& material, const std::vector<Tex
 }
 
 float blinn_exponent_from_roughness(float roughness) {
-  // α² = r⁴: r² of a float is exact in a double, so (r²)² is r⁴ rounded once (what pow computes, without its cost:
-  // a glTF metallic-roughness texture asks for this at every shaded point).
+  // α² = r⁴: r² of a float is exact in a double, so (r²)² is r⁴ rounded once, without std::pow's cost (a glTF
+  // metallic-roughness texture asks for this at every shaded point). Over every float in [0, 1] the exponent is the
+  // one std::pow(r, 4.0) gave.
   const double r = std::clamp(roughness, 0.0f, 1.0f), r2 = r * r;
   const double alpha2 = r2 * r2;
   const double exponent = alpha2 > 0.0 ? 2.0 / alpha2 - 2.0 : 8192.0;
