@@ -49,9 +49,10 @@ void assign_on_huge_pages(std::vector<T>& v, size_t n, const std::type_identity_
 }
 
 // Gives v storage for at least `capacity` elements (or its own capacity, if more), keeping its elements: where that
-// storage is 4 MiB or more, fresh storage on huge pages (the elements copied over), else a reserve. A scene's large
-// vertex and index arrays are read at random by the hit records; in 4 KiB pages their TLB misses cost about 1% of a
-// 1M-triangle terrain's frame (docs/performance.md, twenty-first session). Below two huge pages a copy gains little.
+// storage is 4 MiB or more (so that it holds at least one whole aligned 2 MiB page), fresh storage on huge pages (the
+// elements copied over), else a reserve. A scene's large vertex and index arrays are read at random by the hit
+// records; moving them gained about 1% of a 1M-triangle terrain's frame at one sample, nothing measurable at four
+// (docs/performance.md, twenty-first session; the cause, fewer TLB misses, is likely but unmeasured: no PMU here).
 template <typename T>
 void move_to_huge_pages(std::vector<T>& v, size_t capacity = 0) {
   capacity = std::max(capacity, v.capacity());
