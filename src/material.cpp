@@ -1,6 +1,8 @@
 // material.cpp — texture sampling (bilinear or nearest, glTF wrap modes) and per-point material evaluation.
 #include "phongrt/material.h"
 
+#include "isa_target.h"
+
 namespace phongrt {
 namespace {
 
@@ -53,6 +55,164 @@ Vec4 sample_texture(const Texture& texture, const TextureRef& ref, Vec2 uv) {
   return glm::mix(top, bottom, ty);
 }
 
+namespace {
+
+// sample_texture_lanes lane by lane: the baseline form.
+void sample_lanes_one_by_one(const Texture& texture, const TextureRef& ref, int lanes, const float* u, const float* v,
+                             unsigned channels, float (*rgba)[kMaxLanes]) {
+  for (int i = 0; i < lanes; ++i) {
+    const Vec4 texel = sample_texture(texture, ref, Vec2(u[i], v[i]));
+    for (int c = 0; c < 4; ++c) {
+      if (channels >> c & 1u) rgba[c][i] = texel[c];
+    }
+  }
+}
+
+#if PHONGRT_AVX512_KERNELS
+// GCC 12 flags the undefined source operand that its unmasked AVX-512 intrinsics pass as maybe-uninitialized.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+PHONGRT_TARGET_AVX512 inline __m512 floor_lanes(__m512 x) {
+  return _mm512_roundscale_ps(x, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+}
+
+// i mod p in [0, p) (the mathematical modulo, which repeat and mirrored_repeat take) for |i| ≤ 2^24 and
+// 0 < p < 2^24: the floor of the rounded quotient of the exact floats i and p is the true one or one off, and the
+// remainder is moved back into [0, p) by one step either way.
+PHONGRT_TARGET_AVX512 inline __m512i floor_mod_lanes(__m512i i, __m512i p) {
+  const __m512 quotient = floor_lanes(_mm512_div_ps(_mm512_cvtepi32_ps(i), _mm512_cvtepi32_ps(p)));
+  __m512i m = _mm512_sub_epi32(i, _mm512_mullo_epi32(_mm512_cvttps_epi32(quotient), p));
+  m = _mm512_mask_add_epi32(m, _mm512_cmplt_epi32_mask(m, _mm512_setzero_si512()), m, p);
+  return _mm512_mask_sub_epi32(m, _mm512_cmpge_epi32_mask(m, p), m, p);
+}
+
+// wrap_texel of sixteen lanes (|i| ≤ 2^24).
+PHONGRT_TARGET_AVX512 inline __m512i wrap_texel_lanes(__m512i i, int size, WrapMode mode) {
+  const __m512i n = _mm512_set1_epi32(size);
+  const __mmask16 inside = _mm512_cmplt_epu32_mask(i, n);
+  if (inside == 0xFFFF) return i;
+  __m512i wrapped;
+  switch (mode) {
+    case WrapMode::clamp_to_edge:
+      wrapped = _mm512_min_epi32(_mm512_max_epi32(i, _mm512_setzero_si512()), _mm512_sub_epi32(n, _mm512_set1_epi32(1)));
+      break;
+    case WrapMode::mirrored_repeat: {
+      const __m512i period = _mm512_add_epi32(n, n);
+      const __m512i m = floor_mod_lanes(i, period);
+      const __m512i mirrored = _mm512_sub_epi32(_mm512_sub_epi32(period, _mm512_set1_epi32(1)), m);
+      wrapped = _mm512_mask_mov_epi32(mirrored, _mm512_cmplt_epi32_mask(m, n), m);
+      break;
+    }
+    case WrapMode::repeat:
+    default:
+      wrapped = floor_mod_lanes(i, n);
+  }
+  return _mm512_mask_mov_epi32(wrapped, inside, i);
+}
+
+// std::clamp(x, lo, hi) of sixteen lanes.
+PHONGRT_TARGET_AVX512 inline __m512 clamp_lanes(__m512 x, __m512 lo, __m512 hi) {
+  x = _mm512_mask_mov_ps(x, _mm512_cmp_ps_mask(x, lo, _CMP_LT_OQ), lo);
+  return _mm512_mask_mov_ps(x, _mm512_cmp_ps_mask(hi, x, _CMP_LT_OQ), hi);
+}
+
+// The index in floats of texel (x, y)'s red channel, rows `row` texels long.
+PHONGRT_TARGET_AVX512 inline __m512i texel_index_lanes(__m512i x, __m512i y, __m512i row) {
+  return _mm512_slli_epi32(_mm512_add_epi32(_mm512_mullo_epi32(y, row), x), 2);
+}
+
+// sample_texture of sixteen lanes at a time: the same IEEE operations in the same order (no FMA contraction), the
+// texels gathered channel by channel. Needs texel indices × 4 below 2^31.
+PHONGRT_TARGET_AVX512 void sample_lanes_avx512(const Texture& texture, const TextureRef& ref, int lanes,
+                                               const float* u, const float* v, unsigned channels,
+                                               float (*rgba)[kMaxLanes]) {
+  const Mat3& m = ref.uv_transform;
+  const bool nearest = ref.filter == TextureFilter::nearest;
+  const float* texels = &texture.texels[0][0];
+  const __m512 one = _mm512_set1_ps(1.0f), shift = _mm512_set1_ps(nearest ? 0.0f : 0.5f);
+  const __m512 width = _mm512_set1_ps(static_cast<float>(texture.width));
+  const __m512 height = _mm512_set1_ps(static_cast<float>(texture.height));
+  const __m512i row = _mm512_set1_epi32(texture.width);
+  constexpr int kNotFinite = 0x01 | 0x08 | 0x10 | 0x80;  // fpclass: quiet NaN, +∞, −∞, signalling NaN
+  for (int first = 0; first < lanes; first += 16) {
+    const __mmask16 k = lanes - first >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (lanes - first)) - 1u);
+    const __m512 uu = _mm512_maskz_loadu_ps(k, u + first), vv = _mm512_maskz_loadu_ps(k, v + first);
+    // st = M·(u, v, 1), each row summed left to right as glm's mat3 × vec3 sums it.
+    const __m512 s = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(m[0][0]), uu),
+                                                 _mm512_mul_ps(_mm512_set1_ps(m[1][0]), vv)),
+                                   _mm512_mul_ps(_mm512_set1_ps(m[2][0]), one));
+    const __m512 t = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(m[0][1]), uu),
+                                                 _mm512_mul_ps(_mm512_set1_ps(m[1][1]), vv)),
+                                   _mm512_mul_ps(_mm512_set1_ps(m[2][1]), one));
+    __m512 x = _mm512_sub_ps(_mm512_mul_ps(s, width), shift);
+    __m512 y = _mm512_sub_ps(_mm512_mul_ps(t, height), shift);
+    // A lane whose x or y is not finite takes texel 0 (computed from 0 meanwhile); the others are clamped.
+    const __mmask16 not_finite = _mm512_fpclass_ps_mask(x, kNotFinite) | _mm512_fpclass_ps_mask(y, kNotFinite);
+    const __m512 lo = _mm512_set1_ps(-1e6f), hi = _mm512_set1_ps(1e6f);
+    x = clamp_lanes(_mm512_mask_mov_ps(x, not_finite, _mm512_setzero_ps()), lo, hi);
+    y = clamp_lanes(_mm512_mask_mov_ps(y, not_finite, _mm512_setzero_ps()), lo, hi);
+    const __m512 fx = floor_lanes(x);
+    const __m512 fy = floor_lanes(y);
+    const __m512i x0 = _mm512_cvttps_epi32(fx), y0 = _mm512_cvttps_epi32(fy);
+    const __m512i xa = wrap_texel_lanes(x0, texture.width, ref.wrap_s);
+    const __m512i ya = wrap_texel_lanes(y0, texture.height, ref.wrap_t);
+    if (nearest) {
+      const __m512i at = texel_index_lanes(xa, ya, row);
+      for (int c = 0; c < 4; ++c) {
+        if (!(channels >> c & 1u)) continue;
+        const __m512 texel = _mm512_i32gather_ps(at, texels + c, 4);
+        _mm512_mask_storeu_ps(rgba[c] + first, k, _mm512_mask_mov_ps(texel, not_finite, _mm512_set1_ps(texels[c])));
+      }
+      continue;
+    }
+    const __m512 tx = _mm512_sub_ps(x, fx), ty = _mm512_sub_ps(y, fy);
+    const __m512 sx = _mm512_sub_ps(one, tx), sy = _mm512_sub_ps(one, ty);
+    const __m512i xb = wrap_texel_lanes(_mm512_add_epi32(x0, _mm512_set1_epi32(1)), texture.width, ref.wrap_s);
+    const __m512i yb = wrap_texel_lanes(_mm512_add_epi32(y0, _mm512_set1_epi32(1)), texture.height, ref.wrap_t);
+    const __m512i aa = texel_index_lanes(xa, ya, row), ba = texel_index_lanes(xb, ya, row);
+    const __m512i ab = texel_index_lanes(xa, yb, row), bb = texel_index_lanes(xb, yb, row);
+    for (int c = 0; c < 4; ++c) {
+      if (!(channels >> c & 1u)) continue;
+      const float* channel = texels + c;
+      // glm::mix(a, b, t) = a·(1 − t) + b·t: along x on both rows, then between the rows.
+      const __m512 top = _mm512_add_ps(_mm512_mul_ps(_mm512_i32gather_ps(aa, channel, 4), sx),
+                                       _mm512_mul_ps(_mm512_i32gather_ps(ba, channel, 4), tx));
+      const __m512 bottom = _mm512_add_ps(_mm512_mul_ps(_mm512_i32gather_ps(ab, channel, 4), sx),
+                                          _mm512_mul_ps(_mm512_i32gather_ps(bb, channel, 4), tx));
+      const __m512 texel = _mm512_add_ps(_mm512_mul_ps(top, sy), _mm512_mul_ps(bottom, ty));
+      _mm512_mask_storeu_ps(rgba[c] + first, k, _mm512_mask_mov_ps(texel, not_finite, _mm512_set1_ps(texels[c])));
+    }
+  }
+}
+#pragma GCC diagnostic pop
+#endif
+
+}  // namespace
+
+void sample_texture_lanes(Isa isa, const Texture& texture, const TextureRef& ref, int lanes, const float* u,
+                          const float* v, unsigned channels, float (*rgba)[kMaxLanes]) {
+  if (lanes <= 0) return;
+  if (texture.width <= 0 || texture.height <= 0) {  // what sample_texture gives
+    for (int c = 0; c < 4; ++c) {
+      if (channels >> c & 1u) std::fill(rgba[c], rgba[c] + lanes, 1.0f);
+    }
+    return;
+  }
+#if PHONGRT_AVX512_KERNELS
+  // The gathers index floats with 32-bit integers: textures of up to 2^29 texels (23170² and more).
+  if (isa == Isa::avx512 && isa_supported(Isa::avx512) && texture.texels.size() <= (size_t{1} << 29)) {
+    return sample_lanes_avx512(texture, ref, lanes, u, v, channels, rgba);
+  }
+#endif
+  (void)isa;
+  sample_lanes_one_by_one(texture, ref, lanes, u, v, channels, rgba);
+}
+
+void sample_texture_lanes(const Texture& texture, const TextureRef& ref, int lanes, const float* u, const float* v,
+                          unsigned channels, float (*rgba)[kMaxLanes]) {
+  sample_texture_lanes(best_isa(), texture, ref, lanes, u, v, channels, rgba);
+}
+
 MaterialSample evaluate_material(const Material& material, const std::vector<Texture>& textures,
                                  const Vec2 uv[2]) {
   Vec4 texel(1.0f);
@@ -79,16 +239,6 @@ MaterialSample evaluate_material(const Material& material, const std::vector<Tex
     sample.emission *= Color(sample_texture(textures[ref.texture], ref, uv[ref.texcoord & 1]));
   }
   return sample;
-}
-
-float blinn_exponent_from_roughness(float roughness) {
-  // α² = r⁴: r² of a float is exact in a double, so (r²)² is r⁴ rounded once, without std::pow's cost (a glTF
-  // metallic-roughness texture asks for this at every shaded point). Over every float in [0, 1] the exponent is the
-  // one std::pow(r, 4.0) gave.
-  const double r = std::clamp(roughness, 0.0f, 1.0f), r2 = r * r;
-  const double alpha2 = r2 * r2;
-  const double exponent = alpha2 > 0.0 ? 2.0 / alpha2 - 2.0 : 8192.0;
-  return static_cast<float>(std::clamp(exponent, 1.0, 8192.0));
 }
 
 float shininess_for(const Material& material, ReflectionModel model) {

@@ -246,6 +246,80 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
   }
 }
 
+// The material terms of a packet whose active lanes all lie on one textured material, every lane at once: what
+// evaluate_material, reflection_params and ambient_reflection give each lane (the same IEEE operations in the same
+// order), the textures sampled sixteen lanes at a time. Inactive lanes are evaluated too, at their harmless uvs.
+template <int W>
+void evaluate_textured_lanes(const ShadingContext& context, const Material& material, const SurfaceLanes& surface,
+                             Color ambient_light, MaterialLanes& materials, ShadedBatch<W>& out) {
+  const Scene& scene = *context.scene;
+  const ShadingOptions& options = context.options;
+  const auto sample = [&](const TextureRef& ref, unsigned channels, float (*texel)[kMaxLanes]) {
+    const int set = ref.texcoord & 1;
+    sample_texture_lanes(scene.textures[ref.texture], ref, W, surface.uv[set][0], surface.uv[set][1], channels, texel);
+  };
+  constexpr unsigned kRgb = 0b0111, kGreenBlue = 0b0110;
+  float tint[4][kMaxLanes];  // the base colour texture's rgb (1 without one)
+  if (material.base_color_texture.valid()) {
+    sample(material.base_color_texture, kRgb, tint);
+  } else {
+    for (int c = 0; c < 3; ++c) std::fill(tint[c], tint[c] + W, 1.0f);
+  }
+  float kd[3][W], ks[3][W], ka[3][W];
+  for (int c = 0; c < 3; ++c) {
+    const float diffuse = material.diffuse[c], specular = material.specular[c], tinted = material.specular_tint[c];
+    const float base = material.base_color[c];
+    #pragma omp simd
+    for (int lane = 0; lane < W; ++lane) {
+      kd[c][lane] = diffuse * tint[c][lane];
+      ks[c][lane] = specular + tinted * tint[c][lane];
+      out.albedo[c][lane] = base * tint[c][lane];
+      ka[c][lane] = material.ambient ? (*material.ambient)[c] : out.albedo[c][lane];
+    }
+  }
+  const ReflectionModel model = material.model.value_or(options.model);
+  const float shininess = shininess_for(material, model);
+  for (int lane = 0; lane < W; ++lane) materials.shininess[lane] = shininess;
+  if (const MetallicRoughness& mr = material.metallic_roughness; mr.texture.valid()) {
+    float texel[4][kMaxLanes];
+    sample(mr.texture, kGreenBlue, texel);
+    const bool blinn = model == ReflectionModel::blinn_phong;
+    #pragma omp simd
+    for (int lane = 0; lane < W; ++lane) {
+      const float metallic = std::clamp(mr.metallic * texel[2][lane], 0.0f, 1.0f);
+      const float roughness = std::clamp(mr.roughness * texel[1][lane], 0.0f, 1.0f);
+      for (int c = 0; c < 3; ++c) {
+        kd[c][lane] = out.albedo[c][lane] * (1.0f - metallic);
+        ks[c][lane] = mr.dielectric_f0[c] * (1.0f - metallic) + out.albedo[c][lane] * metallic;
+      }
+      const float exponent = blinn_exponent_from_roughness(roughness);
+      materials.shininess[lane] = blinn ? exponent : phong_from_blinn_exponent(exponent);
+    }
+  }
+  if (options.shininess) std::fill(materials.shininess, materials.shininess + W, *options.shininess);
+  if (options.specular) {
+    for (int c = 0; c < 3; ++c) std::fill(ks[c], ks[c] + W, (*options.specular)[c]);
+  }
+  float emission_texel[4][kMaxLanes];
+  const bool emission_textured = material.emission_texture.valid();
+  if (emission_textured) sample(material.emission_texture, kRgb, emission_texel);
+  const bool three = options.normalization == LobeNormalization::three;
+  const int32_t phong_lobe = uses_phong_lobe(model, options.normalization) ? 1 : 0;
+  for (int c = 0; c < 3; ++c) {
+    const float light = ambient_light[c], emitted = material.emission[c];
+    #pragma omp simd
+    for (int lane = 0; lane < W; ++lane) {
+      const float term = ka[c][lane] * light;  // ambient_reflection
+      out.ambient[c][lane] = three ? term / kPi : term;
+      out.emission[c][lane] = emission_textured ? emitted * emission_texel[c][lane] : emitted;
+      out.color[c][lane] = out.ambient[c][lane] + out.emission[c][lane];
+      materials.kd[c][lane] = kd[c][lane];
+      materials.ks[c][lane] = ks[c][lane];
+    }
+  }
+  for (int lane = 0; lane < W; ++lane) materials.phong_lobe[lane] = phong_lobe;
+}
+
 template <int W>
 void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
                   uint64_t& shadow_rays) {
@@ -279,15 +353,18 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       out.color[c][lane] = ambient[c] + emission[c];
     }
   };
-  // Packets mostly lie on one untextured material: then it is evaluated once and every lane is filled at once.
+  // Packets mostly lie on one material: an untextured one is evaluated once and every lane filled from it, a
+  // textured one at every lane at once.
   int first = 0;
   while (!active[first]) ++first;
   const uint32_t first_material = surface.material[first];
-  bool one_material = is_uniform(scene.materials[first_material]);
+  bool one_material = true;
   for (int lane = 0; lane < W; ++lane) one_material &= !active[lane] | (surface.material[lane] == first_material);
-  if (one_material) {
+  if (one_material && is_uniform(scene.materials[first_material])) {
     evaluate(scene.materials[first_material], first);
     for (int lane = 0; lane < W; ++lane) put(lane);
+  } else if (one_material) {
+    evaluate_textured_lanes(context, scene.materials[first_material], surface, ambient_light, materials, out);
   } else {
     uint32_t uniform_material = kNoId;  // the previous lane's material, when untextured
     for (int lane = 0; lane < W; ++lane) {

@@ -20,6 +20,7 @@ add_executable(phongrt_tests
   test_scene_file.cpp
   test_scene_load.cpp
   test_scene_obj.cpp
+  test_shading.cpp
   test_shapes.cpp
   test_solar.cpp
   test_study.cpp

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <limits>
+
 namespace phongrt {
 namespace {
 
@@ -96,6 +99,87 @@ TEST(Material, MetallicRoughnessTextureFollowsTheFactorMapping) {
   m.diffuse = Color(0.1f);
   EXPECT_EQ(evaluate_material(m, textures, uv).kd, Color(0.1f));
   EXPECT_FALSE(evaluate_material(m, textures, uv).blinn_shininess.has_value());
+}
+
+// sample_texture_lanes in every form the CPU runs writes sample_texture's bits: every wrap mode on each axis, both
+// filters, uv transforms, odd sizes, and points inside, outside, far outside and not finite, in packets of 1 to 16
+// lanes; channels not asked for are left as they were.
+TEST(Material, TextureLanesAreSampleTextureBitForBit) {
+  std::vector<Texture> textures(4);
+  const int sizes[4][2] = {{1, 1}, {2, 2}, {3, 5}, {17, 9}};
+  uint32_t state = 12345u;
+  const auto next = [&] {  // a small LCG: values in [0, 1)
+    state = state * 1664525u + 1013904223u;
+    return static_cast<float>(state >> 8) / 16777216.0f;
+  };
+  for (int t = 0; t < 4; ++t) {
+    textures[t].width = sizes[t][0];
+    textures[t].height = sizes[t][1];
+    for (int i = 0; i < sizes[t][0] * sizes[t][1]; ++i) textures[t].texels.emplace_back(next(), next(), next(), next());
+  }
+  std::vector<float> u, v;
+  const float special[] = {0.0f, -0.0f, 1.0f, 0.5f, -1.0f, 1e7f, -1e7f, 3e38f,
+                           std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::quiet_NaN(), 1.0f / 17.0f, 2.5f / 3.0f, 1e-30f};
+  for (float a : special) {
+    for (float b : {0.25f, a}) {
+      u.push_back(a);
+      v.push_back(b);
+      u.push_back(b);
+      v.push_back(a);
+    }
+  }
+  for (int i = 0; i < 400; ++i) {
+    const float spread = i < 200 ? 1.0f : 40.0f;  // inside the texture, then many periods away
+    u.push_back((next() * 2.0f - 0.5f) * spread);
+    v.push_back((next() * 2.0f - 0.5f) * spread);
+  }
+  const Mat3 transforms[3] = {Mat3(1.0f), Mat3(Vec3(2.5f, 0.0f, 0.0f), Vec3(0.0f, -1.5f, 0.0f), Vec3(0.3f, 7.0f, 1.0f)),
+                              Mat3(Vec3(0.6f, 0.8f, 0.0f), Vec3(-0.8f, 0.6f, 0.0f), Vec3(-0.2f, 0.1f, 1.0f))};
+  const WrapMode modes[3] = {WrapMode::repeat, WrapMode::clamp_to_edge, WrapMode::mirrored_repeat};
+  const Isa forms[2] = {Isa::baseline, Isa::avx512};
+  int compared = 0;
+  for (Isa isa : forms) {
+    if (!isa_supported(isa)) continue;
+    for (const Texture& texture : textures) {
+      for (WrapMode s : modes) {
+        for (WrapMode t : modes) {
+          for (TextureFilter filter : {TextureFilter::linear, TextureFilter::nearest}) {
+            for (const Mat3& transform : transforms) {
+              TextureRef ref;
+              ref.texture = 0;
+              ref.wrap_s = s;
+              ref.wrap_t = t;
+              ref.filter = filter;
+              ref.uv_transform = transform;
+              for (size_t first = 0, lanes = 1; first < u.size(); first += lanes, lanes = lanes % 16 + 1) {
+                const int n = static_cast<int>(std::min(lanes, u.size() - first));
+                const unsigned channels = (first / 16) % 2 ? 0b0110u : 0b1111u;
+                float rgba[4][kMaxLanes];
+                for (auto& channel : rgba) std::fill(channel, channel + kMaxLanes, -7.0f);
+                sample_texture_lanes(isa, texture, ref, n, &u[first], &v[first], channels, rgba);
+                for (int i = 0; i < kMaxLanes; ++i) {
+                  const Vec4 expected = i < n ? sample_texture(texture, ref, Vec2(u[first + i], v[first + i])) : Vec4(-7.0f);
+                  for (int c = 0; c < 4; ++c) {
+                    const float want = (channels >> c & 1u) ? expected[c] : -7.0f;
+                    uint32_t got_bits, want_bits;
+                    std::memcpy(&got_bits, &rgba[c][i], 4);
+                    std::memcpy(&want_bits, &want, 4);
+                    ASSERT_EQ(got_bits, want_bits)
+                        << isa_name(isa) << " texture " << texture.width << "x" << texture.height << " uv ("
+                        << u[first + i] << ", " << v[first + i] << ") channel " << c << " wrap " << int(s) << "/"
+                        << int(t) << " filter " << int(filter);
+                  }
+                }
+                compared += n;
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 0);
 }
 
 }  // namespace

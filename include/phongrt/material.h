@@ -2,6 +2,7 @@
 // their formats' materials (glTF metallic-roughness, MTL) onto this; shading only sees the result.
 #pragma once
 
+#include "phongrt/isa.h"
 #include "phongrt/math.h"
 #include "phongrt/reflection.h"
 
@@ -94,11 +95,30 @@ struct MaterialSample {
 /// the same width as a Beckmann distribution of width α; Walter et al. 2007), clamped to [1, 8192]: n is 0
 /// at roughness 1 (no highlight at all) and infinite at 0; 8192 keeps a point light's highlight about a
 /// degree wide rather than a sub-pixel speck.
-float blinn_exponent_from_roughness(float roughness);
+inline float blinn_exponent_from_roughness(float roughness) {
+  // α² = r⁴: r² of a float is exact in a double, so (r²)² is r⁴ rounded once, without std::pow's cost (a glTF
+  // metallic-roughness texture asks for this at every shaded point). Over every float in [0, 1] the exponent is the
+  // one std::pow(r, 4.0) gave. Inline, so that a lane loop over it vectorises.
+  const double r = std::clamp(roughness, 0.0f, 1.0f), r2 = r * r;
+  const double alpha2 = r2 * r2;
+  const double exponent = alpha2 > 0.0 ? 2.0 / alpha2 - 2.0 : 8192.0;
+  return static_cast<float>(std::clamp(exponent, 1.0, 8192.0));
+}
 
 /// Bilinear (or, with TextureFilter::nearest, nearest-texel) lookup with the reference's wrap modes and uv
 /// transform. uv (0,0) is the top-left texel corner.
 Vec4 sample_texture(const Texture& texture, const TextureRef& ref, Vec2 uv);
+
+/// sample_texture() at lanes [0, lanes) (lanes ≤ kMaxLanes) of the points (u[i], v[i]), bit for bit: channel c of
+/// lane i's texel into rgba[c][i], for the channels c whose bit `channels` sets (1 = R … 8 = A; the others are not
+/// written). The AVX-512 form samples sixteen lanes at a time.
+void sample_texture_lanes(const Texture& texture, const TextureRef& ref, int lanes, const float* u, const float* v,
+                          unsigned channels, float (*rgba)[kMaxLanes]);
+
+/// sample_texture_lanes() in the form `isa` (the baseline where the CPU lacks `isa`): every form writes the same
+/// bits. For tests and side-by-side measurements.
+void sample_texture_lanes(Isa isa, const Texture& texture, const TextureRef& ref, int lanes, const float* u,
+                          const float* v, unsigned channels, float (*rgba)[kMaxLanes]);
 
 /// Evaluates `material` at texture coordinates `uv[0..1]` (TEXCOORD_0 and _1).
 MaterialSample evaluate_material(const Material& material, const std::vector<Texture>& textures,
