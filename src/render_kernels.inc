@@ -193,15 +193,17 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       return (static_cast<size_t>(batch.pixel_y[lane]) * options.width + batch.pixel_x[lane]) * spp + s;
     };
 
-    // Hits become surface records, exactly once each (or come cached).
+    // Hits become surface records, exactly once each (or come cached). A packet of sky keeps the records it holds
+    // (zeros, or an earlier packet's): nothing reads an inactive lane's record past a select.
     for (int lane = 0; lane < W; ++lane) {
       batch.active.lanes[lane] = active.lanes[lane] && instance[lane] != kNoId ? -1 : 0;
     }
-    if (job.hits && !job.hits->surfaces.empty()) {
+    const bool any_hit = batch.active.any();
+    if (any_hit && job.hits && !job.hits->surfaces.empty()) {
       for (int lane = 0; lane < W; ++lane) {
         if (batch.active.lanes[lane]) batch.surface.set(lane, job.hits->surfaces[sample_index(lane)]);
       }
-    } else {
+    } else if (any_hit) {
       make_surface_points(scene, W, batch.active.lanes, instance, t.primitive, t.bary, t.ray_direction, batch.surface);
     }
     if (job.record) {
