@@ -4,6 +4,7 @@
 
 #include "phongrt/error.h"
 #include "phongrt/surface.h"
+#include "isa_target.h"
 
 #include <embree3/rtcore.h>
 
@@ -326,9 +327,30 @@ void map_instances(const RayPacket<W>& packet, const LaneMask<W>& active, const 
   }
 }
 
+#if PHONGRT_AVX512_KERNELS
+// map_instances of a packet of 16 in AVX-512: one masked gather instead of a branch per lane.
+PHONGRT_TARGET_AVX512 void map_instances_avx512(const RayPacket<16>& packet, const LaneMask<16>& active,
+                                                const std::vector<uint32_t>& instance_by_geom, uint32_t* instance) {
+  const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
+  const __m512i inst = _mm512_loadu_si512(packet.inst_id), geom = _mm512_loadu_si512(packet.geom_id);
+  const __m512i top = _mm512_mask_mov_epi32(inst, _mm512_cmpeq_epi32_mask(inst, invalid), geom);
+  const __mmask16 on = _mm512_cmpneq_epi32_mask(_mm512_loadu_si512(active.lanes), _mm512_setzero_si512());
+  const __mmask16 hit = _mm512_mask_cmpneq_epi32_mask(on, geom, invalid) &
+                        _mm512_cmplt_epu32_mask(top, _mm512_set1_epi32(static_cast<int>(instance_by_geom.size())));
+  const __m512i none = _mm512_set1_epi32(static_cast<int>(kNoId));
+  _mm512_storeu_si512(instance, _mm512_mask_i32gather_epi32(none, hit, top, instance_by_geom.data(), 4));
+}
+#endif
+
 }  // namespace
 
 void Accel::instances_of(const RayPacket<16>& packet, const LaneMask<16>& active, uint32_t* instance) const {
+#if PHONGRT_AVX512_KERNELS
+  // (The table of a scene fits 32-bit gather offsets: geometry ids are 32-bit, and the table is far smaller.)
+  if (best_isa() == Isa::avx512 && impl_->instance_by_geom.size() < (size_t{1} << 29)) {
+    return map_instances_avx512(packet, active, impl_->instance_by_geom, instance);
+  }
+#endif
   map_instances(packet, active, impl_->instance_by_geom, instance);
 }
 
