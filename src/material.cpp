@@ -69,9 +69,12 @@ void sample_lanes_one_by_one(const Texture& texture, const TextureRef& ref, int 
 }
 
 #if PHONGRT_AVX512_KERNELS
-// GCC 12 flags the undefined source operand that its unmasked AVX-512 intrinsics pass as maybe-uninitialized.
+// GCC 12 flags the undefined source operand that its unmasked AVX-512 intrinsics pass as maybe-uninitialized
+// (clang has no such warning).
+#if !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 PHONGRT_TARGET_AVX512 inline __m512 floor_lanes(__m512 x) {
   return _mm512_roundscale_ps(x, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
 }
@@ -184,7 +187,9 @@ PHONGRT_TARGET_AVX512 void sample_lanes_avx512(const Texture& texture, const Tex
     }
   }
 }
+#if !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 #endif
 
 }  // namespace
