@@ -58,8 +58,8 @@ Vec4 sample_texture(const Texture& texture, const TextureRef& ref, Vec2 uv) {
 namespace {
 
 // sample_texture_lanes lane by lane: the baseline form.
-void sample_lanes_one_by_one(const Texture& texture, const TextureRef& ref, int lanes, const float* u, const float* v,
-                             unsigned channels, float (*rgba)[kMaxLanes]) {
+void sample_texture_lanes_one_by_one(const Texture& texture, const TextureRef& ref, int lanes, const float* u,
+                                     const float* v, unsigned channels, float (*rgba)[kMaxLanes]) {
   for (int i = 0; i < lanes; ++i) {
     const Vec4 texel = sample_texture(texture, ref, Vec2(u[i], v[i]));
     for (int c = 0; c < 4; ++c) {
@@ -97,7 +97,8 @@ PHONGRT_TARGET_AVX512 inline __m512i wrap_texel_lanes(__m512i i, int size, WrapM
   __m512i wrapped;
   switch (mode) {
     case WrapMode::clamp_to_edge:
-      wrapped = _mm512_min_epi32(_mm512_max_epi32(i, _mm512_setzero_si512()), _mm512_sub_epi32(n, _mm512_set1_epi32(1)));
+      wrapped = _mm512_min_epi32(_mm512_max_epi32(i, _mm512_setzero_si512()),
+                                 _mm512_sub_epi32(n, _mm512_set1_epi32(1)));
       break;
     case WrapMode::mirrored_repeat: {
       const __m512i period = _mm512_add_epi32(n, n);
@@ -126,9 +127,9 @@ PHONGRT_TARGET_AVX512 inline __m512i texel_index_lanes(__m512i x, __m512i y, __m
 
 // sample_texture of sixteen lanes at a time: the same IEEE operations in the same order (no FMA contraction), the
 // texels gathered channel by channel. Needs texel indices × 4 below 2^31.
-PHONGRT_TARGET_AVX512 void sample_lanes_avx512(const Texture& texture, const TextureRef& ref, int lanes,
-                                               const float* u, const float* v, unsigned channels,
-                                               float (*rgba)[kMaxLanes]) {
+PHONGRT_TARGET_AVX512 void sample_texture_lanes_avx512(const Texture& texture, const TextureRef& ref, int lanes,
+                                                       const float* u, const float* v, unsigned channels,
+                                                       float (*rgba)[kMaxLanes]) {
   const Mat3& m = ref.uv_transform;
   const bool nearest = ref.filter == TextureFilter::nearest;
   const float* texels = &texture.texels[0][0];
@@ -206,11 +207,11 @@ void sample_texture_lanes(Isa isa, const Texture& texture, const TextureRef& ref
 #if PHONGRT_AVX512_KERNELS
   // The gathers index floats with 32-bit integers: textures of up to 2^29 texels (23170² and more).
   if (isa == Isa::avx512 && isa_supported(Isa::avx512) && texture.texels.size() <= (size_t{1} << 29)) {
-    return sample_lanes_avx512(texture, ref, lanes, u, v, channels, rgba);
+    return sample_texture_lanes_avx512(texture, ref, lanes, u, v, channels, rgba);
   }
 #endif
   (void)isa;
-  sample_lanes_one_by_one(texture, ref, lanes, u, v, channels, rgba);
+  sample_texture_lanes_one_by_one(texture, ref, lanes, u, v, channels, rgba);
 }
 
 void sample_texture_lanes(const Texture& texture, const TextureRef& ref, int lanes, const float* u, const float* v,

@@ -256,7 +256,8 @@ void evaluate_textured_lanes(const ShadingContext& context, const Material& mate
   const ShadingOptions& options = context.options;
   const auto sample = [&](const TextureRef& ref, unsigned channels, float (*texel)[kMaxLanes]) {
     const int set = ref.texcoord & 1;
-    sample_texture_lanes(scene.textures[ref.texture], ref, W, surface.uv[set][0], surface.uv[set][1], channels, texel);
+    sample_texture_lanes(scene.textures[ref.texture], ref, W, surface.uv[set][0], surface.uv[set][1], channels,
+                         texel);
   };
   constexpr unsigned kRgb = 0b0111, kGreenBlue = 0b0110;
   float tint[4][kMaxLanes];  // the base colour texture's rgb (1 without one)

@@ -159,7 +159,8 @@ TEST(Material, TextureLanesAreSampleTextureBitForBit) {
                 for (auto& channel : rgba) std::fill(channel, channel + kMaxLanes, -7.0f);
                 sample_texture_lanes(isa, texture, ref, n, &u[first], &v[first], channels, rgba);
                 for (int i = 0; i < kMaxLanes; ++i) {
-                  const Vec4 expected = i < n ? sample_texture(texture, ref, Vec2(u[first + i], v[first + i])) : Vec4(-7.0f);
+                  const Vec4 expected =
+                      i < n ? sample_texture(texture, ref, Vec2(u[first + i], v[first + i])) : Vec4(-7.0f);
                   for (int c = 0; c < 4; ++c) {
                     const float want = (channels >> c & 1u) ? expected[c] : -7.0f;
                     uint32_t got_bits, want_bits;

@@ -128,7 +128,8 @@ void expect_same_lanes(const ShadingContext& context, const std::string& what) {
 
 TEST(Shading, PacketOnOneTexturedMaterialShadesAsLaneByLane) {
   for (bool own_ambient : {false, true}) {
-    for (std::optional<ReflectionModel> forced : {std::optional<ReflectionModel>{}, std::optional(ReflectionModel::phong)}) {
+    for (std::optional<ReflectionModel> forced :
+         {std::optional<ReflectionModel>{}, std::optional(ReflectionModel::phong)}) {
       const Scene scene = textured_scene(own_ambient, forced);
       for (ShadingMode mode : {ShadingMode::phong, ShadingMode::flat, ShadingMode::gouraud}) {
         for (int variant = 0; variant < 4; ++variant) {
