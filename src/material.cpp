@@ -219,31 +219,80 @@ void sample_texture_lanes(const Texture& texture, const TextureRef& ref, int lan
   sample_texture_lanes(best_isa(), texture, ref, lanes, u, v, channels, rgba);
 }
 
+void evaluate_material_lanes(const Material& material, const std::vector<Texture>& textures, int lanes,
+                             const float (&uv)[2][2][kMaxLanes], MaterialSampleLanes& out) {
+  lanes = std::clamp(lanes, 0, kMaxLanes);
+  const auto sample = [&](const TextureRef& ref, unsigned channels, float (*texel)[kMaxLanes]) {
+    const int set = ref.texcoord & 1;
+    sample_texture_lanes(textures[ref.texture], ref, lanes, uv[set][0], uv[set][1], channels, texel);
+  };
+  constexpr unsigned kRgb = 0b0111, kGreenBlue = 0b0110;
+  // t = the base colour texture's rgb (1 without one): kd = diffuse·t, ks = specular + specular_tint·t,
+  // albedo = base_color·t, ka = ambient (or the albedo).
+  float tint[4][kMaxLanes];
+  if (material.base_color_texture.valid()) {
+    sample(material.base_color_texture, kRgb, tint);
+  } else {
+    for (int c = 0; c < 3; ++c) std::fill(tint[c], tint[c] + lanes, 1.0f);
+  }
+  for (int c = 0; c < 3; ++c) {
+    const float diffuse = material.diffuse[c], specular = material.specular[c], tinted = material.specular_tint[c];
+    const float base = material.base_color[c];
+    const bool own_ambient = material.ambient.has_value();
+    const float ambient = own_ambient ? (*material.ambient)[c] : 0.0f;
+    PHONGRT_LANE_LOOP
+    for (int lane = 0; lane < lanes; ++lane) {
+      out.kd[c][lane] = diffuse * tint[c][lane];
+      out.ks[c][lane] = specular + tinted * tint[c][lane];
+      out.albedo[c][lane] = base * tint[c][lane];
+      out.ka[c][lane] = own_ambient ? ambient : out.albedo[c][lane];
+    }
+  }
+  // A metallic-roughness texture (G = roughness, B = metallic) maps each texel as the factors alone are mapped.
+  out.has_blinn_shininess = material.metallic_roughness.texture.valid();
+  if (const MetallicRoughness& mr = material.metallic_roughness; out.has_blinn_shininess) {
+    float texel[4][kMaxLanes];
+    sample(mr.texture, kGreenBlue, texel);
+    PHONGRT_LANE_LOOP
+    for (int lane = 0; lane < lanes; ++lane) {
+      const float metallic = std::clamp(mr.metallic * texel[2][lane], 0.0f, 1.0f);
+      const float roughness = std::clamp(mr.roughness * texel[1][lane], 0.0f, 1.0f);
+      for (int c = 0; c < 3; ++c) {
+        out.kd[c][lane] = out.albedo[c][lane] * (1.0f - metallic);
+        out.ks[c][lane] = mr.dielectric_f0[c] * (1.0f - metallic) + out.albedo[c][lane] * metallic;
+      }
+      out.blinn_shininess[lane] = blinn_exponent_from_roughness(roughness);
+    }
+  }
+  float emission_texel[4][kMaxLanes];
+  const bool emission_textured = material.emission_texture.valid();
+  if (emission_textured) sample(material.emission_texture, kRgb, emission_texel);
+  for (int c = 0; c < 3; ++c) {
+    const float emitted = material.emission[c];
+    PHONGRT_LANE_LOOP
+    for (int lane = 0; lane < lanes; ++lane) {
+      out.emission[c][lane] = emission_textured ? emitted * emission_texel[c][lane] : emitted;
+    }
+  }
+}
+
 MaterialSample evaluate_material(const Material& material, const std::vector<Texture>& textures,
                                  const Vec2 uv[2]) {
-  Vec4 texel(1.0f);
-  if (const TextureRef& ref = material.base_color_texture; ref.valid()) {
-    texel = sample_texture(textures[ref.texture], ref, uv[ref.texcoord & 1]);
+  float lane_uv[2][2][kMaxLanes];
+  for (int set = 0; set < 2; ++set) {
+    lane_uv[set][0][0] = uv[set].x;
+    lane_uv[set][1][0] = uv[set].y;
   }
-  const Color tint(texel);
+  MaterialSampleLanes lanes;
+  evaluate_material_lanes(material, textures, 1, lane_uv, lanes);
   MaterialSample sample;
-  sample.kd = material.diffuse * tint;
-  sample.ks = material.specular + material.specular_tint * tint;
-  sample.albedo = material.base_color * tint;
-  sample.ka = material.ambient.value_or(sample.albedo);
-  sample.alpha = material.alpha * texel.a;
-  if (const MetallicRoughness& mr = material.metallic_roughness; mr.texture.valid()) {
-    const Vec4 t = sample_texture(textures[mr.texture.texture], mr.texture, uv[mr.texture.texcoord & 1]);
-    const float metallic = std::clamp(mr.metallic * t.b, 0.0f, 1.0f);
-    const float roughness = std::clamp(mr.roughness * t.g, 0.0f, 1.0f);
-    sample.kd = sample.albedo * (1.0f - metallic);
-    sample.ks = mr.dielectric_f0 * (1.0f - metallic) + sample.albedo * metallic;
-    sample.blinn_shininess = blinn_exponent_from_roughness(roughness);
-  }
-  sample.emission = material.emission;
-  if (const TextureRef& ref = material.emission_texture; ref.valid()) {
-    sample.emission *= Color(sample_texture(textures[ref.texture], ref, uv[ref.texcoord & 1]));
-  }
+  const auto at = [](const float (&v)[3][kMaxLanes]) { return Color(v[0][0], v[1][0], v[2][0]); };
+  sample.kd = at(lanes.kd);
+  sample.ks = at(lanes.ks);
+  sample.ka = at(lanes.ka);
+  sample.albedo = at(lanes.albedo);
+  sample.emission = at(lanes.emission);
+  if (lanes.has_blinn_shininess) sample.blinn_shininess = lanes.blinn_shininess[0];
   return sample;
 }
 

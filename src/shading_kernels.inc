@@ -246,79 +246,46 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
   }
 }
 
-// The material terms of a packet whose active lanes all lie on one textured material, every lane at once: what
-// evaluate_material, reflection_params and ambient_reflection give each lane (the same IEEE operations in the same
-// order), the textures sampled sixteen lanes at a time. Inactive lanes are evaluated too, at their harmless uvs.
+// The material terms of a packet whose active lanes all lie on one textured material, every lane at once: the
+// material by evaluate_material_lanes, then what reflection_params and ambient_reflection make of each lane's
+// sample (the same IEEE operations in the same order). Inactive lanes are evaluated too, at whatever uvs they hold.
 template <int W>
 void evaluate_textured_lanes(const ShadingContext& context, const Material& material, const SurfaceLanes& surface,
                              Color ambient_light, MaterialLanes& materials, ShadedBatch<W>& out) {
-  const Scene& scene = *context.scene;
   const ShadingOptions& options = context.options;
-  const auto sample = [&](const TextureRef& ref, unsigned channels, float (*texel)[kMaxLanes]) {
-    const int set = ref.texcoord & 1;
-    sample_texture_lanes(scene.textures[ref.texture], ref, W, surface.uv[set][0], surface.uv[set][1], channels,
-                         texel);
-  };
-  constexpr unsigned kRgb = 0b0111, kGreenBlue = 0b0110;
-  float tint[4][kMaxLanes];  // the base colour texture's rgb (1 without one)
-  if (material.base_color_texture.valid()) {
-    sample(material.base_color_texture, kRgb, tint);
-  } else {
-    for (int c = 0; c < 3; ++c) std::fill(tint[c], tint[c] + W, 1.0f);
-  }
-  float kd[3][W], ks[3][W], ka[3][W];
-  for (int c = 0; c < 3; ++c) {
-    const float diffuse = material.diffuse[c], specular = material.specular[c], tinted = material.specular_tint[c];
-    const float base = material.base_color[c];
-    #pragma omp simd
-    for (int lane = 0; lane < W; ++lane) {
-      kd[c][lane] = diffuse * tint[c][lane];
-      ks[c][lane] = specular + tinted * tint[c][lane];
-      out.albedo[c][lane] = base * tint[c][lane];
-      ka[c][lane] = material.ambient ? (*material.ambient)[c] : out.albedo[c][lane];
-    }
-  }
+  MaterialSampleLanes sample;
+  evaluate_material_lanes(material, context.scene->textures, W, surface.uv, sample);
+  // reflection_params: the options' overrides, the lobe's model and its exponent.
   const ReflectionModel model = material.model.value_or(options.model);
-  const float shininess = shininess_for(material, model);
-  for (int lane = 0; lane < W; ++lane) materials.shininess[lane] = shininess;
-  if (const MetallicRoughness& mr = material.metallic_roughness; mr.texture.valid()) {
-    float texel[4][kMaxLanes];
-    sample(mr.texture, kGreenBlue, texel);
-    const bool blinn = model == ReflectionModel::blinn_phong;
+  const bool blinn = model == ReflectionModel::blinn_phong;
+  if (sample.has_blinn_shininess) {
     #pragma omp simd
     for (int lane = 0; lane < W; ++lane) {
-      const float metallic = std::clamp(mr.metallic * texel[2][lane], 0.0f, 1.0f);
-      const float roughness = std::clamp(mr.roughness * texel[1][lane], 0.0f, 1.0f);
-      for (int c = 0; c < 3; ++c) {
-        kd[c][lane] = out.albedo[c][lane] * (1.0f - metallic);
-        ks[c][lane] = mr.dielectric_f0[c] * (1.0f - metallic) + out.albedo[c][lane] * metallic;
-      }
-      const float exponent = blinn_exponent_from_roughness(roughness);
-      materials.shininess[lane] = blinn ? exponent : phong_from_blinn_exponent(exponent);
+      const float texel = sample.blinn_shininess[lane];
+      materials.shininess[lane] = blinn ? texel : phong_from_blinn_exponent(texel);
     }
+  } else {
+    std::fill(materials.shininess, materials.shininess + W, shininess_for(material, model));
   }
   if (options.shininess) std::fill(materials.shininess, materials.shininess + W, *options.shininess);
-  if (options.specular) {
-    for (int c = 0; c < 3; ++c) std::fill(ks[c], ks[c] + W, (*options.specular)[c]);
-  }
-  float emission_texel[4][kMaxLanes];
-  const bool emission_textured = material.emission_texture.valid();
-  if (emission_textured) sample(material.emission_texture, kRgb, emission_texel);
-  const bool three = options.normalization == LobeNormalization::three;
   const int32_t phong_lobe = uses_phong_lobe(model, options.normalization) ? 1 : 0;
+  for (int lane = 0; lane < W; ++lane) materials.phong_lobe[lane] = phong_lobe;
+  const bool three = options.normalization == LobeNormalization::three;
   for (int c = 0; c < 3; ++c) {
-    const float light = ambient_light[c], emitted = material.emission[c];
+    const float light = ambient_light[c];
+    const bool specular = options.specular.has_value();
+    const float given = specular ? (*options.specular)[c] : 0.0f;
     #pragma omp simd
     for (int lane = 0; lane < W; ++lane) {
-      const float term = ka[c][lane] * light;  // ambient_reflection
+      materials.kd[c][lane] = sample.kd[c][lane];
+      materials.ks[c][lane] = specular ? given : sample.ks[c][lane];
+      const float term = sample.ka[c][lane] * light;  // ambient_reflection
       out.ambient[c][lane] = three ? term / kPi : term;
-      out.emission[c][lane] = emission_textured ? emitted * emission_texel[c][lane] : emitted;
+      out.emission[c][lane] = sample.emission[c][lane];
+      out.albedo[c][lane] = sample.albedo[c][lane];
       out.color[c][lane] = out.ambient[c][lane] + out.emission[c][lane];
-      materials.kd[c][lane] = kd[c][lane];
-      materials.ks[c][lane] = ks[c][lane];
     }
   }
-  for (int lane = 0; lane < W; ++lane) materials.phong_lobe[lane] = phong_lobe;
 }
 
 template <int W>

@@ -84,11 +84,18 @@ struct Material {
   }
 };
 
-/// A material evaluated at a point: every texture read, every default resolved.
+/// A material evaluated at a point: every texture read, every default resolved. (Its alpha, for alpha masks, is
+/// surface_alpha's: surface.h.)
 struct MaterialSample {
   Color kd{0.0f}, ks{0.0f}, ka{0.0f}, albedo{0.0f}, emission{0.0f};
-  float alpha = 1.0f;
   std::optional<float> blinn_shininess;  ///< the exponent of this texel (metallic-roughness textures)
+};
+
+/// A material evaluated at up to kMaxLanes points: MaterialSample's fields as structure of arrays ([channel][lane]).
+struct MaterialSampleLanes {
+  float kd[3][kMaxLanes], ks[3][kMaxLanes], ka[3][kMaxLanes], albedo[3][kMaxLanes], emission[3][kMaxLanes];
+  float blinn_shininess[kMaxLanes];  ///< read only when has_blinn_shininess
+  bool has_blinn_shininess = false;  ///< the material has a metallic-roughness texture
 };
 
 /// Blinn-Phong exponent for a microfacet roughness: α = roughness², n = 2/α² − 2 (the Blinn-Phong lobe of
@@ -120,7 +127,13 @@ void sample_texture_lanes(const Texture& texture, const TextureRef& ref, int lan
 void sample_texture_lanes(Isa isa, const Texture& texture, const TextureRef& ref, int lanes, const float* u,
                           const float* v, unsigned channels, float (*rgba)[kMaxLanes]);
 
-/// Evaluates `material` at texture coordinates `uv[0..1]` (TEXCOORD_0 and _1).
+/// Evaluates `material` at lanes [0, lanes) (lanes ≤ kMaxLanes) of the texture coordinates uv[set][0 = u, 1 = v][lane]
+/// (TEXCOORD_0 and _1), every lane at once: the one implementation of the mapping, the textures read by
+/// sample_texture_lanes.
+void evaluate_material_lanes(const Material& material, const std::vector<Texture>& textures, int lanes,
+                             const float (&uv)[2][2][kMaxLanes], MaterialSampleLanes& out);
+
+/// Evaluates `material` at texture coordinates `uv[0..1]` (TEXCOORD_0 and _1): evaluate_material_lanes' one lane.
 MaterialSample evaluate_material(const Material& material, const std::vector<Texture>& textures,
                                  const Vec2 uv[2]);
 
