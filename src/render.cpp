@@ -189,12 +189,50 @@ BlockLayers film_layers(Film& f) {
 // beauty, sum + value where a lane hit for the others, and the nearer occluder. `Fresh`: `to` is the film at one
 // sample per pixel, and each pixel's sum starts from what the tile's cleared sums hold (0, no occluder): 0 + value
 // is the sum, and its average (× 1) is exactly that.
+// add_block_sums of a block that hit nothing, without reading a shaded batch: what its selects give every lane. The
+// beauty adds the background at coverage 0; the other layers keep their sums, which at one sample (`Fresh`) are
+// the zeros (and no occluder) that the film's pixels are written with.
+template <int W, bool Fresh>
+void add_sky_block_sums(const BlockLayers& to, size_t corner, Color background, size_t lights) {
+  constexpr int BW = 4;
+  const __m128 zero = _mm_setzero_ps(), sky = _mm_setr_ps(background.r, background.g, background.b, 0.0f);
+  const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
+  for (int r = 0; r < W / BW; ++r) {
+    const size_t p = corner + static_cast<size_t>(r) * to.row;
+    float* beauty = to.beauty + 4 * p;
+    for (int j = 0; j < BW; ++j) {
+      _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(Fresh ? zero : _mm_loadu_ps(beauty + 4 * j), sky));
+    }
+    if constexpr (Fresh) {
+      const auto clear = [&](float* layer, size_t offset) {
+        if (!layer) return;
+        float* row = layer + 3 * (offset + p);
+        for (int i = 0; i < 3; ++i) _mm_storeu_ps(row + 4 * i, zero);
+      };
+      clear(to.ambient, 0);
+      clear(to.emission, 0);
+      clear(to.albedo, 0);
+      for (size_t l = 0; l < lights; ++l) {
+        clear(to.light_diffuse, l * to.light);
+        clear(to.light_specular, l * to.light);
+        if (to.light_visibility) _mm_storeu_ps(to.light_visibility + l * to.light + p, zero);
+        if (to.light_occluder) {
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(to.light_occluder + l * to.light + p), none);
+        }
+      }
+    }
+  }
+}
+
 template <int W, bool Fresh>
 void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& shaded, const int32_t* covered,
                     Color background, size_t lights) {
   constexpr int BW = 4;
   const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
   const auto sum_of = [&](const float* at) { return Fresh ? zero : _mm_loadu_ps(at); };
+  int32_t any = 0;
+  for (int lane = 0; lane < W; ++lane) any |= covered[lane];
+  if (!any) return add_sky_block_sums<W, Fresh>(to, corner, background, lights);
   for (int r = 0; r < W / BW; ++r) {
     const size_t p = corner + static_cast<size_t>(r) * to.row;
     const int lane = BW * r;
