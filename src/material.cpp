@@ -1,4 +1,5 @@
-// material.cpp — texture sampling (bilinear or nearest, glTF wrap modes) and per-point material evaluation.
+// material.cpp — texture sampling (bilinear or nearest, glTF wrap modes) and material evaluation, one point or a
+// packet's lanes at a time.
 #include "phongrt/material.h"
 
 #include "isa_target.h"

@@ -183,12 +183,6 @@ BlockLayers film_layers(Film& f) {
           static_cast<size_t>(f.width),  f.pixel_count()};
 }
 
-// The samples of a packet whose lanes are a whole block of pixels (lane 4r + j is pixel `corner` + r rows + j of
-// `to`): the beauty, and the ambient, emission, albedo and per-light layers where `to` has them, a row of four
-// pixels per operation (SSE2). The same operations as lane by lane: sum + (hit ? colour : background) for the
-// beauty, sum + value where a lane hit for the others, and the nearer occluder. `Fresh`: `to` is the film at one
-// sample per pixel, and each pixel's sum starts from what the tile's cleared sums hold (0, no occluder): 0 + value
-// is the sum, and its average (× 1) is exactly that.
 // add_block_sums of a block that hit nothing, without reading a shaded batch: what its selects give every lane. The
 // beauty adds the background at coverage 0; the other layers keep their sums, which at one sample (`Fresh`) are
 // the zeros (and no occluder) that the film's pixels are written with.
@@ -224,6 +218,12 @@ void add_sky_block_sums(const BlockLayers& to, size_t corner, Color background, 
   }
 }
 
+// The samples of a packet whose lanes are a whole block of pixels (lane 4r + j is pixel `corner` + r rows + j of
+// `to`): the beauty, and the ambient, emission, albedo and per-light layers where `to` has them, a row of four
+// pixels per operation (SSE2). The same operations as lane by lane: sum + (hit ? colour : background) for the
+// beauty, sum + value where a lane hit for the others, and the nearer occluder. `Fresh`: `to` is the film at one
+// sample per pixel, and each pixel's sum starts from what the tile's cleared sums hold (0, no occluder): 0 + value
+// is the sum, and its average (× 1) is exactly that.
 template <int W, bool Fresh>
 void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& shaded, const int32_t* covered,
                     Color background, size_t lights) {
