@@ -59,6 +59,7 @@ inline float power_poly(float x, float n) {
 template <LobeNormalization kNormalization>
 [[gnu::always_inline]] inline void reflect_lanes(int lanes, const ReflectionLanes& in, ReflectionLanesResult& out) {
   float n_dot_l[kMaxLanes], cos_lobe[kMaxLanes], v_dot_h[kMaxLanes], lobe[kMaxLanes], fresnel[kMaxLanes];
+  constexpr bool kThree = kNormalization == LobeNormalization::three;  // only three.js's form has a Fresnel factor
 #pragma omp simd
   for (int i = 0; i < lanes; ++i) {
     const float nx = in.normal[0][i], ny = in.normal[1][i], nz = in.normal[2][i];
@@ -86,7 +87,7 @@ template <LobeNormalization kNormalization>
   for (int i = 0; i < lanes; ++i) {
     lobe[i] = power_poly(cos_lobe[i], in.shininess[i]);
     // Schlick's factor in three.js's form (schlick_fresnel).
-    fresnel[i] = exp2_poly((-5.55473f * v_dot_h[i] - 6.98316f) * v_dot_h[i]);
+    if constexpr (kThree) fresnel[i] = exp2_poly((-5.55473f * v_dot_h[i] - 6.98316f) * v_dot_h[i]);
   }
 #pragma omp simd
   for (int i = 0; i < lanes; ++i) {
@@ -110,8 +111,11 @@ template <LobeNormalization kNormalization>
     const auto channel = [&](int c) {
       const float ks = in.ks[c][i];
       out.diffuse[c][i] = in.kd[c][i] * diffuse_scale;
-      out.specular[c][i] = kNormalization == LobeNormalization::three ? (ks + (1.0f - ks) * fresnel[i]) * specular_scale
-                                                                     : ks * specular_scale;
+      if constexpr (kThree) {
+        out.specular[c][i] = (ks + (1.0f - ks) * fresnel[i]) * specular_scale;
+      } else {
+        out.specular[c][i] = ks * specular_scale;
+      }
     };
     channel(0);
     channel(1);
