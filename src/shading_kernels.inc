@@ -246,30 +246,28 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
   }
 }
 
-// The material terms of a packet whose active lanes all lie on one textured material, every lane at once: the
-// material by evaluate_material_lanes, then what reflection_params and ambient_reflection make of each lane's
-// sample (the same IEEE operations in the same order). Inactive lanes are evaluated too, at whatever uvs they hold.
+// The material terms of the lanes `on` (0 or -1) of a packet, all on one textured material, every lane at once: the
+// material by evaluate_material_lanes, then what reflection_params and ambient_reflection make of each lane's sample
+// (the same IEEE operations in the same order). Lanes off `on` keep what `materials` and `out` hold.
 template <int W>
 void evaluate_textured_lanes(const ShadingContext& context, const Material& material, const SurfaceLanes& surface,
-                             Color ambient_light, MaterialLanes& materials, ShadedBatch<W>& out) {
+                             Color ambient_light, const int32_t* on, MaterialLanes& materials, ShadedBatch<W>& out) {
   const ShadingOptions& options = context.options;
   MaterialSampleLanes sample;
   evaluate_material_lanes(material, context.scene->textures, W, surface.uv, sample);
   // reflection_params: the options' overrides, the lobe's model and its exponent.
   const ReflectionModel model = material.model.value_or(options.model);
   const bool blinn = model == ReflectionModel::blinn_phong;
-  if (sample.has_blinn_shininess) {
-    #pragma omp simd
-    for (int lane = 0; lane < W; ++lane) {
-      const float texel = sample.blinn_shininess[lane];
-      materials.shininess[lane] = blinn ? texel : phong_from_blinn_exponent(texel);
-    }
-  } else {
-    std::fill(materials.shininess, materials.shininess + W, shininess_for(material, model));
-  }
-  if (options.shininess) std::fill(materials.shininess, materials.shininess + W, *options.shininess);
+  const bool texel_shininess = sample.has_blinn_shininess && !options.shininess;
+  const float shininess = options.shininess ? *options.shininess : shininess_for(material, model);
   const int32_t phong_lobe = uses_phong_lobe(model, options.normalization) ? 1 : 0;
-  for (int lane = 0; lane < W; ++lane) materials.phong_lobe[lane] = phong_lobe;
+  #pragma omp simd
+  for (int lane = 0; lane < W; ++lane) {
+    const float texel = sample.blinn_shininess[lane];
+    const float exponent = texel_shininess ? (blinn ? texel : phong_from_blinn_exponent(texel)) : shininess;
+    materials.shininess[lane] = on[lane] ? exponent : materials.shininess[lane];
+    materials.phong_lobe[lane] = on[lane] ? phong_lobe : materials.phong_lobe[lane];
+  }
   const bool three = options.normalization == LobeNormalization::three;
   for (int c = 0; c < 3; ++c) {
     const float light = ambient_light[c];
@@ -277,13 +275,15 @@ void evaluate_textured_lanes(const ShadingContext& context, const Material& mate
     const float given = specular ? (*options.specular)[c] : 0.0f;
     #pragma omp simd
     for (int lane = 0; lane < W; ++lane) {
-      materials.kd[c][lane] = sample.kd[c][lane];
-      materials.ks[c][lane] = specular ? given : sample.ks[c][lane];
+      const bool lane_on = on[lane] != 0;
       const float term = sample.ka[c][lane] * light;  // ambient_reflection
-      out.ambient[c][lane] = three ? term / kPi : term;
-      out.emission[c][lane] = sample.emission[c][lane];
-      out.albedo[c][lane] = sample.albedo[c][lane];
-      out.color[c][lane] = out.ambient[c][lane] + out.emission[c][lane];
+      const float ambient = three ? term / kPi : term;
+      materials.kd[c][lane] = lane_on ? sample.kd[c][lane] : materials.kd[c][lane];
+      materials.ks[c][lane] = lane_on ? (specular ? given : sample.ks[c][lane]) : materials.ks[c][lane];
+      out.ambient[c][lane] = lane_on ? ambient : out.ambient[c][lane];
+      out.emission[c][lane] = lane_on ? sample.emission[c][lane] : out.emission[c][lane];
+      out.albedo[c][lane] = lane_on ? sample.albedo[c][lane] : out.albedo[c][lane];
+      out.color[c][lane] = lane_on ? ambient + sample.emission[c][lane] : out.color[c][lane];
     }
   }
 }
@@ -298,52 +298,41 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   const SurfaceLanes& surface = batch.surface;
   if (!batch.active.any()) return;  // a packet that hit nothing (sky): nothing to shade
 
-  // Materials, once per lane: ambient and emission are unlit terms. A lane with the untextured material of
-  // the lane before takes that lane's values (the same function of the same inputs), kept in locals.
+  // Materials: ambient and emission are unlit terms. Each material of the packet is evaluated once, over the lanes
+  // on it (packets mostly lie on one): an untextured one at one lane and copied to the others, a textured one at
+  // every lane at once.
   MaterialLanes materials{};  // (inactive lanes: read, then discarded by prepare_evaluations)
-  ReflectionParams params;
-  Color ambient(0.0f), emission(0.0f), albedo(0.0f);
-  const auto evaluate = [&](const Material& material, int lane) {
-    const Vec2 uv[2] = {Vec2(surface.uv[0][0][lane], surface.uv[0][1][lane]),
-                        Vec2(surface.uv[1][0][lane], surface.uv[1][1][lane])};
-    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
-    reflection_params(material, sample, options, params);
-    ambient = ambient_reflection(sample.ka, ambient_light, options.normalization);
-    emission = sample.emission;
-    albedo = sample.albedo;
-  };
-  const auto put = [&](int lane) {  // lane `lane` of the terms from the locals
-    set_material(materials, lane, params);
-    for (int c = 0; c < 3; ++c) {
-      out.ambient[c][lane] = ambient[c];
-      out.emission[c][lane] = emission[c];
-      out.albedo[c][lane] = albedo[c];
-      out.color[c][lane] = ambient[c] + emission[c];
-    }
-  };
-  // Packets mostly lie on one material: an untextured one is evaluated once and every lane filled from it, a
-  // textured one at every lane at once.
-  int first = 0;
-  while (!active[first]) ++first;
-  const uint32_t first_material = surface.material[first];
-  bool one_material = true;
-  for (int lane = 0; lane < W; ++lane) one_material &= !active[lane] | (surface.material[lane] == first_material);
-  if (one_material && is_uniform(scene.materials[first_material])) {
-    evaluate(scene.materials[first_material], first);
-    for (int lane = 0; lane < W; ++lane) put(lane);
-  } else if (one_material) {
-    evaluate_textured_lanes(context, scene.materials[first_material], surface, ambient_light, materials, out);
-  } else {
-    uint32_t uniform_material = kNoId;  // the previous lane's material, when untextured
+  int32_t pending[W];  // active lanes whose material is still to be evaluated
+  for (int lane = 0; lane < W; ++lane) pending[lane] = active[lane];
+  for (int first = 0; first < W; ++first) {
+    if (!pending[first]) continue;
+    const uint32_t index = surface.material[first];
+    const Material& material = scene.materials[index];
+    int32_t on[W];  // the pending lanes on this material
+    #pragma omp simd
     for (int lane = 0; lane < W; ++lane) {
-      if (!active[lane]) continue;
-      const uint32_t material_index = surface.material[lane];
-      if (material_index != uniform_material) {
-        const Material& material = scene.materials[material_index];
-        uniform_material = is_uniform(material) ? material_index : kNoId;
-        evaluate(material, lane);
+      on[lane] = pending[lane] != 0 && surface.material[lane] == index ? -1 : 0;
+      pending[lane] = on[lane] ? 0 : pending[lane];
+    }
+    if (!is_uniform(material)) {
+      evaluate_textured_lanes(context, material, surface, ambient_light, on, materials, out);
+      continue;
+    }
+    const Vec2 uv[2] = {Vec2(surface.uv[0][0][first], surface.uv[0][1][first]),
+                        Vec2(surface.uv[1][0][first], surface.uv[1][1][first])};
+    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
+    ReflectionParams params;
+    reflection_params(material, sample, options, params);
+    const Color ambient = ambient_reflection(sample.ka, ambient_light, options.normalization);
+    for (int lane = 0; lane < W; ++lane) {
+      if (!on[lane]) continue;
+      set_material(materials, lane, params);
+      for (int c = 0; c < 3; ++c) {
+        out.ambient[c][lane] = ambient[c];
+        out.emission[c][lane] = sample.emission[c];
+        out.albedo[c][lane] = sample.albedo[c];
+        out.color[c][lane] = ambient[c] + sample.emission[c];
       }
-      put(lane);
     }
   }
 

@@ -1,5 +1,6 @@
-// shade_packet's material terms: a packet on one textured material is evaluated every lane at once, and must shade
-// exactly as the lane-by-lane path (evaluate_material, reflection_params, ambient_reflection) shades the same lanes.
+// shade_packet's material terms: each material of a packet is evaluated once over the lanes on it (a textured one
+// every lane at once), and every lane must shade exactly as the scalar functions shade that lane alone
+// (evaluate_material, reflection_params, ambient_reflection, illuminate), whatever the other lanes are on.
 #include "phongrt/shading.h"
 
 #include <gtest/gtest.h>
@@ -21,8 +22,9 @@ Texture random_texture(int width, int height, uint32_t& state) {
   return t;
 }
 
-// Materials 0 and 1 are the same textured material (base colour, metallic-roughness and emission textures, each
-// read its own way); two lights, no shadows (nothing is traced, so no Accel is needed).
+// Material 0 is textured (base colour, metallic-roughness and emission textures, each read its own way), material 1
+// textured otherwise (its base colour from the second uv set, repeated; no other texture), materials 2 and 3
+// untextured. Two lights, no shadows (nothing is traced, so no Accel is needed).
 Scene textured_scene(bool own_ambient, std::optional<ReflectionModel> forced_model) {
   Scene scene;
   uint32_t state = 99u;
@@ -35,6 +37,10 @@ Scene textured_scene(bool own_ambient, std::optional<ReflectionModel> forced_mod
   m.emission = Color(0.2f, 0.1f, 0.05f);
   if (own_ambient) m.ambient = Color(0.3f, 0.2f, 0.1f);
   m.model = forced_model;
+  Material plain = m, other_plain = m;
+  other_plain.base_color = other_plain.diffuse = Color(0.1f, 0.8f, 0.3f);
+  other_plain.shininess = 90.0f;
+  other_plain.model = std::nullopt;
   m.base_color_texture.texture = 0;
   m.base_color_texture.uv_transform = Mat3(Vec3(1.5f, 0.0f, 0.0f), Vec3(0.0f, 2.0f, 0.0f), Vec3(0.1f, -0.2f, 1.0f));
   m.metallic_roughness.texture.texture = 1;
@@ -45,7 +51,11 @@ Scene textured_scene(bool own_ambient, std::optional<ReflectionModel> forced_mod
   m.emission_texture.texture = 2;
   m.emission_texture.wrap_t = WrapMode::clamp_to_edge;
   m.emission_texture.filter = TextureFilter::nearest;
-  scene.materials = {m, m};
+  Material other = plain;
+  other.base_color_texture.texture = 2;
+  other.base_color_texture.texcoord = 1;
+  other.shininess = 12.0f;
+  scene.materials = {m, other, plain, other_plain};
   Light point;
   point.shape = PointLight{Vec3(1.0f, 2.0f, 3.0f)};
   point.intensity = 5.0f;
@@ -58,9 +68,9 @@ Scene textured_scene(bool own_ambient, std::optional<ReflectionModel> forced_mod
 }
 
 // A packet of `W` lanes on the plane z = 0 facing +z, at scattered points and uvs (some outside [0, 1]), lane 3
-// inactive; every lane on `material`.
-template <int W>
-ShadingBatch<W> packet_on(uint32_t material) {
+// inactive; lane i on material_of(i).
+template <int W, class MaterialOf>
+ShadingBatch<W> packet_on(MaterialOf material_of) {
   ShadingBatch<W> batch{};
   for (int lane = 0; lane < W; ++lane) {
     batch.active.lanes[lane] = lane == 3 ? 0 : 1;
@@ -83,50 +93,80 @@ ShadingBatch<W> packet_on(uint32_t material) {
     s.uv[0][1][lane] = 0.11f * static_cast<float>(lane * 5 % 9) - 0.3f;
     s.uv[1][0][lane] = 2.9f - 0.29f * static_cast<float>(lane);
     s.uv[1][1][lane] = 0.07f * static_cast<float>(lane * 3 % 11);
-    s.material[lane] = material;
+    s.material[lane] = material_of(lane);
     batch.pixel_x[lane] = static_cast<uint32_t>(lane);
   }
   return batch;
 }
 
+// shade_packet of `batch` against each active lane shaded alone by the scalar functions, bit for bit: the lane's
+// colour, ambient, emission and albedo, and each light's diffuse, specular and visibility. shade_packet starts each
+// light's sums at zero and adds a facing light's unshadowed terms; the reference does the same sums.
 template <int W>
-void expect_same_lanes(const ShadingContext& context, const std::string& what) {
-  // All lanes on material 0: the every-lane-at-once path. Lane 0 on material 1 (the same material): the packet is
-  // no longer on one material, so every lane is evaluated alone.
-  const ShadingBatch<W> one = packet_on<W>(0);
-  ShadingBatch<W> mixed = packet_on<W>(0);
-  mixed.surface.material[0] = 1;
-  LightLanes<W> lights_one[2], lights_mixed[2];
-  ShadedBatch<W> a{}, b{};
-  a.lights = lights_one;
-  b.lights = lights_mixed;
+void expect_lanes_shade_alone(const ShadingContext& context, const ShadingBatch<W>& batch, const std::string& what) {
+  const Scene& scene = *context.scene;
+  const ShadingOptions& options = context.options;
+  LightLanes<W> lights[2];
+  ShadedBatch<W> out{};
+  out.lights = lights;
   uint64_t rays = 0;
-  shade_packet(context, one, a, rays);
-  shade_packet(context, mixed, b, rays);
+  shade_packet(context, batch, out, rays);
   const auto same = [](float x, float y) { return std::memcmp(&x, &y, sizeof(float)) == 0; };
   int compared = 0;
+  float light_reaching = 0.0f;
   for (int lane = 0; lane < W; ++lane) {
-    if (!one.active.lanes[lane]) continue;
-    for (int c = 0; c < 3; ++c) {
-      EXPECT_TRUE(same(a.color[c][lane], b.color[c][lane])) << what << " colour, lane " << lane << " channel " << c;
-      EXPECT_TRUE(same(a.ambient[c][lane], b.ambient[c][lane])) << what << " ambient, lane " << lane;
-      EXPECT_TRUE(same(a.emission[c][lane], b.emission[c][lane])) << what << " emission, lane " << lane;
-      EXPECT_TRUE(same(a.albedo[c][lane], b.albedo[c][lane])) << what << " albedo, lane " << lane;
-      for (int l = 0; l < 2; ++l) {
-        EXPECT_TRUE(same(lights_one[l].diffuse[c][lane], lights_mixed[l].diffuse[c][lane]))
-            << what << " light " << l << " diffuse, lane " << lane;
-        EXPECT_TRUE(same(lights_one[l].specular[c][lane], lights_mixed[l].specular[c][lane]))
+    if (!batch.active.lanes[lane]) continue;
+    light_reaching += lights[0].diffuse[0][lane] + lights[1].specular[1][lane];
+    const SurfacePoint sp = batch.surface.point(lane);
+    const Material& material = scene.materials[sp.material];
+    const Vec2 uv[2] = {sp.uv[0], sp.uv[1]};
+    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
+    ReflectionParams params;
+    reflection_params(material, sample, options, params);
+    const Color ambient =
+        ambient_reflection(sample.ka, options.ambient_light.value_or(scene.ambient), options.normalization);
+    Color color = ambient + sample.emission;
+    for (size_t l = 0; l < scene.lights.size(); ++l) {
+      LightContribution c;
+      illuminate(sp, params, scene.lights[l], Vec2(0.5f), context.viewer, options.mode, c);
+      const Color diffuse = Color(0.0f) + (c.facing ? c.diffuse : Color(0.0f));
+      const Color specular = Color(0.0f) + (c.facing ? c.specular : Color(0.0f));
+      color = color + (diffuse + specular);
+      EXPECT_TRUE(same(lights[l].visibility[lane], c.facing ? 1.0f : 0.0f)) << what << " light " << l << ", lane " << lane;
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_TRUE(same(lights[l].diffuse[k][lane], diffuse[k])) << what << " light " << l << " diffuse, lane " << lane;
+        EXPECT_TRUE(same(lights[l].specular[k][lane], specular[k]))
             << what << " light " << l << " specular, lane " << lane;
       }
+    }
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(same(out.color[k][lane], color[k])) << what << " colour, lane " << lane << " channel " << k;
+      EXPECT_TRUE(same(out.ambient[k][lane], ambient[k])) << what << " ambient, lane " << lane;
+      EXPECT_TRUE(same(out.emission[k][lane], sample.emission[k])) << what << " emission, lane " << lane;
+      EXPECT_TRUE(same(out.albedo[k][lane], sample.albedo[k])) << what << " albedo, lane " << lane;
     }
     ++compared;
   }
   EXPECT_EQ(compared, W - 1);
-  // The lights do reach the packet (a comparison of zeros would prove nothing).
-  EXPECT_GT(lights_one[0].diffuse[0][0] + lights_one[1].specular[1][W - 1], 0.0f) << what;
+  EXPECT_GT(light_reaching, 0.0f) << what << ": the lights reach the packet (a comparison of zeros proves nothing)";
 }
 
-TEST(Shading, PacketOnOneTexturedMaterialShadesAsLaneByLane) {
+// Packets on one textured material, on one untextured one, and across materials in runs, interleaved and with a
+// single odd lane.
+template <int W>
+void expect_packets_shade_alone(const ShadingContext& context, const std::string& what) {
+  expect_lanes_shade_alone(context, packet_on<W>([](int) { return 0u; }), what + " all on 0");
+  expect_lanes_shade_alone(context, packet_on<W>([](int) { return 2u; }), what + " all on 2");
+  expect_lanes_shade_alone(context, packet_on<W>([](int lane) { return lane == 0 ? 1u : 0u; }), what + " 1, then 0");
+  expect_lanes_shade_alone(context, packet_on<W>([](int lane) { return static_cast<uint32_t>(lane % 2); }),
+                           what + " 0 and 1 interleaved");
+  expect_lanes_shade_alone(context, packet_on<W>([](int lane) { return static_cast<uint32_t>((lane * 5) % 4); }),
+                           what + " all four");
+  expect_lanes_shade_alone(context, packet_on<W>([](int lane) { return lane < W / 2 ? 3u : 2u; }),
+                           what + " 3, then 2");
+}
+
+TEST(Shading, EveryLaneOfAPacketShadesAsItWouldAlone) {
   for (bool own_ambient : {false, true}) {
     for (std::optional<ReflectionModel> forced :
          {std::optional<ReflectionModel>{}, std::optional(ReflectionModel::phong)}) {
@@ -148,8 +188,8 @@ TEST(Shading, PacketOnOneTexturedMaterialShadesAsLaneByLane) {
           const std::string what = "ambient " + std::to_string(own_ambient) + ", forced " +
                                    std::to_string(forced.has_value()) + ", mode " + std::to_string(int(mode)) +
                                    ", variant " + std::to_string(variant) + ":";
-          expect_same_lanes<16>(context, what + " 16 lanes");
-          expect_same_lanes<8>(context, what + " 8 lanes");
+          expect_packets_shade_alone<16>(context, what + " 16 lanes,");
+          expect_packets_shade_alone<8>(context, what + " 8 lanes,");
         }
       }
     }

@@ -181,8 +181,7 @@ struct ShadingContext {
   bool find_occluders = false;     ///< closest-hit shadow queries, to name the occluder
 };
 
-/// Shades the active lanes of a packet. Inactive lanes of `out` hold unspecified values (a packet on one
-/// untextured material is filled whole); its `lights` entries of inactive lanes are left untouched.
+/// Shades the active lanes of a packet. Inactive lanes of `out` and of its `lights` entries are left untouched.
 template <int W>
 void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, ShadedBatch<W>& out,
                   uint64_t& shadow_rays);
