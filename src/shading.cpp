@@ -48,6 +48,27 @@ void reflection_params(const Material& material, const MaterialSample& sample, c
   params.normalization = options.normalization;
 }
 
+MaterialTerms material_terms(const ShadingContext& context, const Material& material, const Vec2 uv[2]) {
+  const ShadingOptions& options = context.options;
+  const MaterialSample sample = evaluate_material(material, context.scene->textures, uv);
+  MaterialTerms terms;
+  reflection_params(material, sample, options, terms.params);
+  terms.ambient = ambient_reflection(sample.ka, options.ambient_light.value_or(context.scene->ambient),
+                                     options.normalization);
+  terms.emission = sample.emission;
+  terms.albedo = sample.albedo;
+  return terms;
+}
+
+void prepare_material_terms(ShadingContext& context) {
+  const std::vector<Material>& materials = context.scene->materials;
+  context.uniform_terms.assign(materials.size(), MaterialTerms{});
+  const Vec2 uv[2] = {Vec2(0.0f), Vec2(0.0f)};  // (an untextured material reads none)
+  for (size_t m = 0; m < materials.size(); ++m) {
+    if (is_uniform(materials[m])) context.uniform_terms[m] = material_terms(context, materials[m], uv);
+  }
+}
+
 namespace {
 
 // The material terms of a packet's lanes, as ReflectionLanes holds them (its kd, ks, shininess and phong_lobe).

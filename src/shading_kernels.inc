@@ -318,21 +318,37 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       evaluate_textured_lanes(context, material, surface, ambient_light, on, materials, out);
       continue;
     }
-    const Vec2 uv[2] = {Vec2(surface.uv[0][0][first], surface.uv[0][1][first]),
-                        Vec2(surface.uv[1][0][first], surface.uv[1][1][first])};
-    const MaterialSample sample = evaluate_material(material, scene.textures, uv);
-    ReflectionParams params;
-    reflection_params(material, sample, options, params);
-    const Color ambient = ambient_reflection(sample.ka, ambient_light, options.normalization);
-    for (int lane = 0; lane < W; ++lane) {
-      if (!on[lane]) continue;
-      set_material(materials, lane, params);
-      for (int c = 0; c < 3; ++c) {
-        out.ambient[c][lane] = ambient[c];
-        out.emission[c][lane] = sample.emission[c];
-        out.albedo[c][lane] = sample.albedo[c];
-        out.color[c][lane] = ambient[c] + sample.emission[c];
+    MaterialTerms evaluated;
+    if (index >= context.uniform_terms.size()) {
+      const Vec2 uv[2] = {Vec2(surface.uv[0][0][first], surface.uv[0][1][first]),
+                          Vec2(surface.uv[1][0][first], surface.uv[1][1][first])};
+      evaluated = material_terms(context, material, uv);
+    }
+    const MaterialTerms& terms = index < context.uniform_terms.size() ? context.uniform_terms[index] : evaluated;
+    // The terms in locals (the lane loop's stores cannot alias them), each lane on the material given them.
+    const ReflectionParams params = terms.params;
+    const Color ambient = terms.ambient, emission = terms.emission, albedo = terms.albedo;
+    const int32_t phong_lobe = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;  // set_material's
+    for (int c = 0; c < 3; ++c) {
+      const float kd = params.kd[c], ks = params.ks[c], a = ambient[c], e = emission[c], albedo_c = albedo[c];
+      const float color = a + e;
+      #pragma omp simd
+      for (int lane = 0; lane < W; ++lane) {
+        const bool lane_on = on[lane] != 0;
+        materials.kd[c][lane] = lane_on ? kd : materials.kd[c][lane];
+        materials.ks[c][lane] = lane_on ? ks : materials.ks[c][lane];
+        out.ambient[c][lane] = lane_on ? a : out.ambient[c][lane];
+        out.emission[c][lane] = lane_on ? e : out.emission[c][lane];
+        out.albedo[c][lane] = lane_on ? albedo_c : out.albedo[c][lane];
+        out.color[c][lane] = lane_on ? color : out.color[c][lane];
       }
+    }
+    const float shininess = params.shininess;
+    #pragma omp simd
+    for (int lane = 0; lane < W; ++lane) {
+      const bool lane_on = on[lane] != 0;
+      materials.shininess[lane] = lane_on ? shininess : materials.shininess[lane];
+      materials.phong_lobe[lane] = lane_on ? phong_lobe : materials.phong_lobe[lane];
     }
   }
 

@@ -1,6 +1,7 @@
 // shade_packet's material terms: each material of a packet is evaluated once over the lanes on it (a textured one
-// every lane at once), and every lane must shade exactly as the scalar functions shade that lane alone
-// (evaluate_material, reflection_params, ambient_reflection, illuminate), whatever the other lanes are on.
+// every lane at once, an untextured one from the context's table when it has one), and every lane must shade
+// exactly as the scalar functions shade that lane alone (evaluate_material, reflection_params, ambient_reflection,
+// illuminate), whatever the other lanes are on.
 #include "phongrt/shading.h"
 
 #include <gtest/gtest.h>
@@ -188,8 +189,13 @@ TEST(Shading, EveryLaneOfAPacketShadesAsItWouldAlone) {
           const std::string what = "ambient " + std::to_string(own_ambient) + ", forced " +
                                    std::to_string(forced.has_value()) + ", mode " + std::to_string(int(mode)) +
                                    ", variant " + std::to_string(variant) + ":";
+          // Untextured materials' terms evaluated per packet, then taken from the context's table.
           expect_packets_shade_alone<16>(context, what + " 16 lanes,");
           expect_packets_shade_alone<8>(context, what + " 8 lanes,");
+          prepare_material_terms(context);
+          ASSERT_EQ(context.uniform_terms.size(), scene.materials.size());
+          expect_packets_shade_alone<16>(context, what + " prepared, 16 lanes,");
+          expect_packets_shade_alone<8>(context, what + " prepared, 8 lanes,");
         }
       }
     }

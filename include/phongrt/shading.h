@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 namespace phongrt {
 
@@ -170,6 +171,13 @@ struct ShadedBatch {
   Color albedo_at(int lane) const { return {albedo[0][lane], albedo[1][lane], albedo[2][lane]}; }
 };
 
+/// What shading gives a point of a material before any light: the reflection parameters under the shading options
+/// and the unlit terms (ambient_reflection of ka, the emission, the albedo).
+struct MaterialTerms {
+  ReflectionParams params;
+  Color ambient{0.0f}, emission{0.0f}, albedo{0.0f};
+};
+
 /// Everything shading reads that does not change during a render.
 struct ShadingContext {
   const Scene* scene = nullptr;
@@ -179,7 +187,16 @@ struct ShadingContext {
   uint32_t seed = 0;
   bool trace_every_light = false;  ///< AOVs want visibility even where a light contributes nothing
   bool find_occluders = false;     ///< closest-hit shadow queries, to name the occluder
+  /// The terms of each untextured material of the scene, which are the same at every point (entries of textured
+  /// materials are unused): prepare_material_terms() sets them once. Empty: shading evaluates them per packet.
+  std::vector<MaterialTerms> uniform_terms;
 };
+
+/// The terms of `material` (of context.scene) at the uvs `uv` (TEXCOORD_0 and _1) under context.options.
+MaterialTerms material_terms(const ShadingContext& context, const Material& material, const Vec2 uv[2]);
+
+/// Fills context.uniform_terms for context.scene's materials and context.options (call after setting both).
+void prepare_material_terms(ShadingContext& context);
 
 /// Shades the active lanes of a packet. Inactive lanes of `out` and of its `lights` entries are left untouched.
 template <int W>
