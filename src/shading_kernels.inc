@@ -107,13 +107,18 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
   // (as sample_light_lanes writes them).
   const auto sample_at = [&](const Vec3* p, LightSampleLanes& sample) {
     if (!uniform) return sample_light_lanes(light, lanes, active, p, u, sample);
+    // (From locals: read through `uniform` under the select, the loads kept the loop from vectorising.)
+    const Vec3 to_light = uniform->to_light;
+    const Color radiance = uniform->radiance;
+    const float distance = uniform->distance;
+    #pragma omp simd
     for (int lane = 0; lane < lanes; ++lane) {
       const bool on = active[lane] != 0;
       for (int k = 0; k < 3; ++k) {
-        sample.to_light[k][lane] = on ? uniform->to_light[k] : 0.0f;
-        sample.radiance[k][lane] = on ? uniform->radiance[k] : 0.0f;
+        sample.to_light[k][lane] = on ? to_light[k] : 0.0f;
+        sample.radiance[k][lane] = on ? radiance[k] : 0.0f;
       }
-      sample.distance[lane] = on ? uniform->distance : 0.0f;
+      sample.distance[lane] = on ? distance : 0.0f;
     }
   };
   LightSampleLanes elsewhere;  // the light at a vertex or the centroid (gouraud, flat)
