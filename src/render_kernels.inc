@@ -197,7 +197,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     // (zeros, or an earlier packet's): nothing reads an inactive lane's record past a select.
     #pragma omp simd
     for (int lane = 0; lane < W; ++lane) {
-      batch.active.lanes[lane] = (active.lanes[lane] != 0) & (instance[lane] != kNoId) ? -1 : 0;
+      batch.active.lanes[lane] = ((active.lanes[lane] != 0) & (instance[lane] != kNoId)) ? -1 : 0;
     }
     const bool any_hit = batch.active.any();
     if (any_hit && job.hits && !job.hits->surfaces.empty()) {
