@@ -316,7 +316,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
     int32_t on[W];  // the pending lanes on this material
     #pragma omp simd
     for (int lane = 0; lane < W; ++lane) {
-      on[lane] = pending[lane] != 0 && surface.material[lane] == index ? -1 : 0;
+      on[lane] = ((pending[lane] != 0) & (surface.material[lane] == index)) ? -1 : 0;
       pending[lane] = on[lane] ? 0 : pending[lane];
     }
     if (!is_uniform(material)) {
