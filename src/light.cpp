@@ -145,13 +145,13 @@ namespace {
 // same order; inactive lanes get zeros.
 template <Attenuation kind>
 [[gnu::always_inline]] inline void point_lanes(const Light& light, const PointLight& p, int lanes, const int32_t* active,
-                                               const Vec3* point, LightSampleLanes& out) {
+                                               const float (&point)[3][kMaxLanes], LightSampleLanes& out) {
   const Color emitted = light.color * light.intensity;
   const float range = light.range;
 #pragma omp simd
   for (int lane = 0; lane < lanes; ++lane) {
     const bool on = active[lane] != 0;
-    const float ox = p.position.x - point[lane].x, oy = p.position.y - point[lane].y, oz = p.position.z - point[lane].z;
+    const float ox = p.position.x - point[0][lane], oy = p.position.y - point[1][lane], oz = p.position.z - point[2][lane];
     const float distance = std::sqrt(ox * ox + oy * oy + oz * oz);  // glm::length
     const bool away = distance > 0.0f;
     out.to_light[0][lane] = on && away ? ox / distance : 0.0f;
@@ -163,8 +163,9 @@ template <Attenuation kind>
   }
 }
 
-[[gnu::always_inline]] inline void sample_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point,
-                                                const Vec2* u, LightSampleLanes& out) {
+[[gnu::always_inline]] inline void sample_lanes(const Light& light, int lanes, const int32_t* active,
+                                                const float (&point)[3][kMaxLanes], const Vec2* u,
+                                                LightSampleLanes& out) {
   const auto put = [&out](int lane, const LightSample& sample) {
     for (int c = 0; c < 3; ++c) out.to_light[c][lane] = sample.to_light[c], out.radiance[c][lane] = sample.radiance[c];
     out.distance[lane] = sample.distance;
@@ -174,7 +175,10 @@ template <Attenuation kind>
   if (!p || !(p->radius <= 0.0f)) {  // (the lane-parallel case is the Sampler's radius test)
     std::visit(
         [&](const auto& shape) {
-          for (int lane = 0; lane < lanes; ++lane) put(lane, active[lane] ? Sampler{light, point[lane], u[lane]}(shape) : none);
+          for (int lane = 0; lane < lanes; ++lane) {
+            const Vec3 at(point[0][lane], point[1][lane], point[2][lane]);
+            put(lane, active[lane] ? Sampler{light, at, u[lane]}(shape) : none);
+          }
         },
         light.shape);
     return;
@@ -193,16 +197,17 @@ template <Attenuation kind>
 }
 
 #if PHONGRT_AVX512_KERNELS
-PHONGRT_TARGET_AVX512 void sample_lanes_avx512(const Light& light, int lanes, const int32_t* active, const Vec3* point,
-                                               const Vec2* u, LightSampleLanes& out) {
+PHONGRT_TARGET_AVX512 void sample_lanes_avx512(const Light& light, int lanes, const int32_t* active,
+                                               const float (&point)[3][kMaxLanes], const Vec2* u,
+                                               LightSampleLanes& out) {
   sample_lanes(light, lanes, active, point, u, out);
 }
 #endif
 
 }  // namespace
 
-void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
-                        LightSampleLanes& out) {
+void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const float (&point)[3][kMaxLanes],
+                        const Vec2* u, LightSampleLanes& out) {
   lanes = std::clamp(lanes, 0, kMaxLanes);
 #if PHONGRT_AVX512_KERNELS
   if (best_isa() == Isa::avx512) return sample_lanes_avx512(light, lanes, active, point, u, out);
@@ -212,8 +217,10 @@ void sample_light_lanes(const Light& light, int lanes, const int32_t* active, co
 
 LightSample sample_light(const Light& light, Vec3 point, Vec2 u) {
   const int32_t active = -1;
+  float at[3][kMaxLanes];
+  for (int c = 0; c < 3; ++c) at[c][0] = point[c];
   LightSampleLanes one;
-  sample_light_lanes(light, 1, &active, &point, &u, one);
+  sample_light_lanes(light, 1, &active, at, &u, one);
   return one.sample(0);
 }
 

@@ -111,7 +111,7 @@ namespace {
 // light only changes to_light.
 struct EvaluationLanes {
   int points = 1;
-  Vec3 position[3][kMaxLanes];
+  float position[3][3][kMaxLanes];  // [point][component][lane]
   float weight[3][kMaxLanes];
   ReflectionLanes in[3];
 };

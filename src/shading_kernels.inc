@@ -44,7 +44,7 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& s
       const bool usable = (len2 > 1e-30f) & (len2 <= largest) & !orthographic;
       const float scale = 1.0f / std::sqrt(len2);
       for (int c = 0; c < 3; ++c) {
-        ev.position[e][lane][c] = p[c];
+        ev.position[e][c][lane] = p[c];
         in.normal[c][lane] = n[c];
         in.to_viewer[c][lane] = on ? (usable ? d[c] * scale : away[c]) : 0.0f;
         in.to_light[c][lane] = 0.0f;
@@ -105,7 +105,7 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
                       ShadingMode mode, ContributionLanes& c) {
   // The light as seen from each lane's point `p`, into `sample`: every lane is written, inactive ones with zeros
   // (as sample_light_lanes writes them).
-  const auto sample_at = [&](const Vec3* p, LightSampleLanes& sample) {
+  const auto sample_at = [&](const float (&p)[3][kMaxLanes], LightSampleLanes& sample) {
     if (!uniform) return sample_light_lanes(light, lanes, active, p, u, sample);
     // (From locals: read through `uniform` under the select, the loads kept the loop from vectorising.)
     const Vec3 to_light = uniform->to_light;
@@ -127,11 +127,7 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
     sample_at(ev.position[e], sample);
     light_point<lanes>(e, ev.points, normalization, sample, ev.weight[e], ev.in[e], c.diffuse, c.specular);
   }
-  if (mode != ShadingMode::phong) {  // the light as seen from the hit itself
-    Vec3 position[lanes];
-    for (int lane = 0; lane < lanes; ++lane) position[lane] = active[lane] ? sp.position_at(lane) : Vec3(0.0f);
-    sample_at(position, c.at_hit);
-  }
+  if (mode != ShadingMode::phong) sample_at(sp.position, c.at_hit);  // the light as seen from the hit itself
   const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
   #pragma omp simd
   for (int lane = 0; lane < lanes; ++lane) {

@@ -753,7 +753,7 @@ bool trace_sun_rays(const SunCache& cache, std::span<const Light> suns, const Ac
     };
     int32_t all[kMaxLanes];
     std::fill(all, all + kMaxLanes, -1);
-    const Vec3 origin[kMaxLanes] = {};
+    const float origin[3][kMaxLanes] = {};
     Vec2 u[kMaxLanes];
     const size_t end = cache.band_begin[static_cast<size_t>(band) + 1];
     for (size_t c = cache.band_begin[static_cast<size_t>(band)]; c < end; ++c) {
@@ -897,7 +897,7 @@ void shade_sun_frame(const SunCache& cache, const PrimaryHits& hits, const Light
     if (sun.enabled) {
       int32_t all[kMaxLanes];
       std::fill(all, all + kMaxLanes, -1);
-      const Vec3 origin[kMaxLanes] = {};
+      const float origin[3][kMaxLanes] = {};
       Vec2 u[kMaxLanes];
       std::fill(u, u + kMaxLanes, Vec2(0.5f));
       sample_light_lanes(sun, kMaxLanes, all, origin, u, light);

@@ -439,7 +439,7 @@ TEST(LightsAov, PreparedLanesGiveEachLanesIlluminateUnderEverySun) {
       for (const Light& sun : suns) {
         int32_t all[kMaxLanes];
         std::fill(all, all + kMaxLanes, -1);
-        const Vec3 origin[kMaxLanes] = {};
+        const float origin[3][kMaxLanes] = {};
         Vec2 u[kMaxLanes];
         std::fill(u, u + kMaxLanes, Vec2(0.5f));
         LightSampleLanes sample;

@@ -102,9 +102,10 @@ struct LightSampleLanes {
 
 /// sample_light for the lanes [0, lanes) of a packet whose `active` entry is non-zero, into `out` (inactive lanes
 /// get zeros: no direction, no light): the light's type is dispatched once for the packet, and a point light is
-/// sampled lane-parallel. The one implementation: sample_light is its one-lane case.
-void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const Vec3* point, const Vec2* u,
-                        LightSampleLanes& out);
+/// sampled lane-parallel. The points are structure of arrays, `point[c][lane]` (an inactive lane's are read, not
+/// used). The one implementation: sample_light is its one-lane case.
+void sample_light_lanes(const Light& light, int lanes, const int32_t* active, const float (&point)[3][kMaxLanes],
+                        const Vec2* u, LightSampleLanes& out);
 
 /// True when the light has an extent and so needs several shadow samples for soft shadows.
 bool is_area_light(const Light& light);
