@@ -420,7 +420,7 @@ void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, con
   job.shading.seed = options.seed;
   job.shading.trace_every_light = options.aovs.has(Aov::light_visibility) || options.aovs.has(Aov::light_occluder);
   job.shading.find_occluders = options.aovs.has(Aov::light_occluder);
-  prepare_material_terms(job.shading);
+  prepare_uniform_terms(job.shading);
 
   const int width = options.packet_width ? options.packet_width : Accel::native_packet_width();
   const Isa isa = best_isa();

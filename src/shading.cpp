@@ -60,12 +60,18 @@ MaterialTerms material_terms(const ShadingContext& context, const Material& mate
   return terms;
 }
 
-void prepare_material_terms(ShadingContext& context) {
+void prepare_uniform_terms(ShadingContext& context) {
   const std::vector<Material>& materials = context.scene->materials;
   context.uniform_terms.assign(materials.size(), MaterialTerms{});
   const Vec2 uv[2] = {Vec2(0.0f), Vec2(0.0f)};  // (an untextured material reads none)
   for (size_t m = 0; m < materials.size(); ++m) {
     if (is_uniform(materials[m])) context.uniform_terms[m] = material_terms(context, materials[m], uv);
+  }
+  const std::vector<Light>& lights = context.scene->lights;
+  context.uniform_light_samples.assign(lights.size(), LightSample{});
+  for (size_t l = 0; l < lights.size(); ++l) {
+    // (The sample ignores the point and u: shade_packet's per-packet form.)
+    if (is_uniform(lights[l])) context.uniform_light_samples[l] = sample_light(lights[l], Vec3(0.0f), Vec2(0.5f));
   }
 }
 

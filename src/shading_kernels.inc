@@ -374,11 +374,13 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
     if (light.enabled) {
       const int samples = shadow_ray_count(light);
       const bool trace = options.shadows && light.cast_shadows;
-      // A directional light without a disc is sampled once for the packet (the sample ignores P and u).
+      // A directional light without a disc is sampled once for the render, or else for the packet (the sample
+      // ignores P and u).
       LightSample uniform_sample;
       const LightSample* uniform = nullptr;
       if (is_uniform(light)) {
-        uniform_sample = sample_light(light, Vec3(0.0f), Vec2(0.5f));
+        uniform_sample = l < context.uniform_light_samples.size() ? context.uniform_light_samples[l]
+                                                                  : sample_light(light, Vec3(0.0f), Vec2(0.5f));
         uniform = &uniform_sample;
       }
       const bool area = is_area_light(light);

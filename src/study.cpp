@@ -655,7 +655,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryRays& rays, co
   context.options = render.shading;
   context.seed = render.seed;
   context.trace_every_light = true;  // the film has light.visibility layers, so the render traces them so
-  prepare_material_terms(context);
+  prepare_uniform_terms(context);
   std::atomic<uint64_t> traced{0};
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& range) {

@@ -189,11 +189,13 @@ TEST(Shading, EveryLaneOfAPacketShadesAsItWouldAlone) {
           const std::string what = "ambient " + std::to_string(own_ambient) + ", forced " +
                                    std::to_string(forced.has_value()) + ", mode " + std::to_string(int(mode)) +
                                    ", variant " + std::to_string(variant) + ":";
-          // Untextured materials' terms evaluated per packet, then taken from the context's table.
+          // Untextured materials' terms and the sun's sample evaluated per packet, then taken from the context's
+          // tables.
           expect_packets_shade_alone<16>(context, what + " 16 lanes,");
           expect_packets_shade_alone<8>(context, what + " 8 lanes,");
-          prepare_material_terms(context);
+          prepare_uniform_terms(context);
           ASSERT_EQ(context.uniform_terms.size(), scene.materials.size());
+          ASSERT_EQ(context.uniform_light_samples.size(), scene.lights.size());
           expect_packets_shade_alone<16>(context, what + " prepared, 16 lanes,");
           expect_packets_shade_alone<8>(context, what + " prepared, 8 lanes,");
         }

@@ -188,15 +188,19 @@ struct ShadingContext {
   bool trace_every_light = false;  ///< AOVs want visibility even where a light contributes nothing
   bool find_occluders = false;     ///< closest-hit shadow queries, to name the occluder
   /// The terms of each untextured material of the scene, which are the same at every point (entries of textured
-  /// materials are unused): prepare_material_terms() sets them once. Empty: shading evaluates them per packet.
+  /// materials are unused): prepare_uniform_terms() sets them once. Empty: shading evaluates them per packet.
   std::vector<MaterialTerms> uniform_terms;
+  /// The sample of each of the scene's lights that is the same from every point (is_uniform: a sun without a disc;
+  /// other lights' entries are unused), set by prepare_uniform_terms(). Empty: shading samples them per packet.
+  std::vector<LightSample> uniform_light_samples;
 };
 
 /// The terms of `material` (of context.scene) at the uvs `uv` (TEXCOORD_0 and _1) under context.options.
 MaterialTerms material_terms(const ShadingContext& context, const Material& material, const Vec2 uv[2]);
 
-/// Fills context.uniform_terms for context.scene's materials and context.options (call after setting both).
-void prepare_material_terms(ShadingContext& context);
+/// Fills context.uniform_terms and context.uniform_light_samples for context.scene's materials and lights and
+/// context.options (call after setting both, and again after changing a light of the scene).
+void prepare_uniform_terms(ShadingContext& context);
 
 /// Shades the active lanes of a packet. Inactive lanes of `out` and of its `lights` entries are left untouched.
 template <int W>
