@@ -3,6 +3,7 @@
 #include "phongrt/material.h"
 
 #include "isa_target.h"
+#include "row_loads.h"
 
 namespace phongrt {
 namespace {
@@ -126,8 +127,15 @@ PHONGRT_TARGET_AVX512 inline __m512i texel_index_lanes(__m512i x, __m512i y, __m
   return _mm512_slli_epi32(_mm512_add_epi32(_mm512_mullo_epi32(y, row), x), 2);
 }
 
-// sample_texture of sixteen lanes at a time: the same IEEE operations in the same order (no FMA contraction), the
-// texels gathered channel by channel. Needs texel indices × 4 below 2^31.
+// The texels at the float indices `at` (of their red channels), all four channels, by row loads.
+PHONGRT_TARGET_AVX512 inline void load_texels(const float* texels, __m512i at, __m512 (&rgba)[4]) {
+  alignas(64) int32_t index[kMaxLanes];
+  _mm512_store_si512(index, at);
+  row_loads::load_rows<4>([&](int i) { return texels + index[i]; }, rgba);
+}
+
+// sample_texture of sixteen lanes at a time: the same IEEE operations in the same order (no FMA contraction), each
+// texel's four channels loaded at once (load_texels). Needs texel indices × 4 below 2^31.
 PHONGRT_TARGET_AVX512 void sample_texture_lanes_avx512(const Texture& texture, const TextureRef& ref, int lanes,
                                                        const float* u, const float* v, unsigned channels,
                                                        float (*rgba)[kMaxLanes]) {
@@ -162,11 +170,11 @@ PHONGRT_TARGET_AVX512 void sample_texture_lanes_avx512(const Texture& texture, c
     const __m512i xa = wrap_texel_lanes(x0, texture.width, ref.wrap_s);
     const __m512i ya = wrap_texel_lanes(y0, texture.height, ref.wrap_t);
     if (nearest) {
-      const __m512i at = texel_index_lanes(xa, ya, row);
+      __m512 texel[4];
+      load_texels(texels, texel_index_lanes(xa, ya, row), texel);
       for (int c = 0; c < 4; ++c) {
         if (!(channels >> c & 1u)) continue;
-        const __m512 texel = _mm512_i32gather_ps(at, texels + c, 4);
-        _mm512_mask_storeu_ps(rgba[c] + first, k, _mm512_mask_mov_ps(texel, not_finite, _mm512_set1_ps(texels[c])));
+        _mm512_mask_storeu_ps(rgba[c] + first, k, _mm512_mask_mov_ps(texel[c], not_finite, _mm512_set1_ps(texels[c])));
       }
       continue;
     }
@@ -174,16 +182,16 @@ PHONGRT_TARGET_AVX512 void sample_texture_lanes_avx512(const Texture& texture, c
     const __m512 sx = _mm512_sub_ps(one, tx), sy = _mm512_sub_ps(one, ty);
     const __m512i xb = wrap_texel_lanes(_mm512_add_epi32(x0, _mm512_set1_epi32(1)), texture.width, ref.wrap_s);
     const __m512i yb = wrap_texel_lanes(_mm512_add_epi32(y0, _mm512_set1_epi32(1)), texture.height, ref.wrap_t);
-    const __m512i aa = texel_index_lanes(xa, ya, row), ba = texel_index_lanes(xb, ya, row);
-    const __m512i ab = texel_index_lanes(xa, yb, row), bb = texel_index_lanes(xb, yb, row);
+    __m512 aa[4], ba[4], ab[4], bb[4];  // the corners' texels
+    load_texels(texels, texel_index_lanes(xa, ya, row), aa);
+    load_texels(texels, texel_index_lanes(xb, ya, row), ba);
+    load_texels(texels, texel_index_lanes(xa, yb, row), ab);
+    load_texels(texels, texel_index_lanes(xb, yb, row), bb);
     for (int c = 0; c < 4; ++c) {
       if (!(channels >> c & 1u)) continue;
-      const float* channel = texels + c;
       // glm::mix(a, b, t) = a·(1 − t) + b·t: along x on both rows, then between the rows.
-      const __m512 top = _mm512_add_ps(_mm512_mul_ps(_mm512_i32gather_ps(aa, channel, 4), sx),
-                                       _mm512_mul_ps(_mm512_i32gather_ps(ba, channel, 4), tx));
-      const __m512 bottom = _mm512_add_ps(_mm512_mul_ps(_mm512_i32gather_ps(ab, channel, 4), sx),
-                                          _mm512_mul_ps(_mm512_i32gather_ps(bb, channel, 4), tx));
+      const __m512 top = _mm512_add_ps(_mm512_mul_ps(aa[c], sx), _mm512_mul_ps(ba[c], tx));
+      const __m512 bottom = _mm512_add_ps(_mm512_mul_ps(ab[c], sx), _mm512_mul_ps(bb[c], tx));
       const __m512 texel = _mm512_add_ps(_mm512_mul_ps(top, sy), _mm512_mul_ps(bottom, ty));
       _mm512_mask_storeu_ps(rgba[c] + first, k, _mm512_mask_mov_ps(texel, not_finite, _mm512_set1_ps(texels[c])));
     }
@@ -206,7 +214,7 @@ void sample_texture_lanes(Isa isa, const Texture& texture, const TextureRef& ref
     return;
   }
 #if PHONGRT_AVX512_KERNELS
-  // The gathers index floats with 32-bit integers: textures of up to 2^29 texels (23170² and more).
+  // The lanes index floats with 32-bit integers: textures of up to 2^29 texels (23170² and more).
   if (isa == Isa::avx512 && isa_supported(Isa::avx512) && texture.texels.size() <= (size_t{1} << 29)) {
     return sample_texture_lanes_avx512(texture, ref, lanes, u, v, channels, rgba);
   }

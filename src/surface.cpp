@@ -2,6 +2,7 @@
 #include "phongrt/surface.h"
 
 #include "isa_target.h"
+#include "row_loads.h"
 
 #include <limits>
 
@@ -174,27 +175,10 @@ PHONGRT_TARGET_AVX512 inline void store_lanes(__mmask16 on, uint32_t* to, __m512
   _mm512_storeu_si512(to, _mm512_maskz_mov_epi32(on, ids));
 }
 
-// Rows of three 32-bit values, lane i's at row(i), as the arrays of their first, second and third values: one
-// 12-byte masked load per lane (nothing read past the row) and a 4×4 transpose per 128-bit block. On Zen 5 that
-// takes a third of the time of three 16-lane gathers (17 against 50 ns for nine rows' worth).
-PHONGRT_TARGET_AVX512 inline __m128 load_row3(const float* row) { return _mm_maskz_loadu_ps(0x7, row); }
-
+// Rows of three 32-bit values, lane i's at row(i), as the arrays of their first, second and third values.
 template <class RowOfLane>
 PHONGRT_TARGET_AVX512 inline void load_rows3(RowOfLane row_of, __m512 (&columns)[3]) {
-  __m512 slot[4];  // block b of slot[a]: lane 4b + a's row
-  for (int a = 0; a < 4; ++a) {
-    const __m512 low = _mm512_insertf32x4(_mm512_zextps128_ps512(load_row3(row_of(a))), load_row3(row_of(4 + a)), 1);
-    slot[a] = _mm512_insertf32x4(_mm512_insertf32x4(low, load_row3(row_of(8 + a)), 2), load_row3(row_of(12 + a)), 3);
-  }
-  // Per block: (x0 x1 y0 y1), (z0 z1 w0 w1) from slots 0 and 1, the same of 2 and 3, then pairs of pairs.
-  // (The masked forms: g++ 12 warns of an uninitialised value inside the unmasked ones, GCC bug 105593.)
-  const __m512d xy01 = _mm512_castps_pd(_mm512_maskz_unpacklo_ps(0xffff, slot[0], slot[1]));
-  const __m512d zw01 = _mm512_castps_pd(_mm512_maskz_unpackhi_ps(0xffff, slot[0], slot[1]));
-  const __m512d xy23 = _mm512_castps_pd(_mm512_maskz_unpacklo_ps(0xffff, slot[2], slot[3]));
-  const __m512d zw23 = _mm512_castps_pd(_mm512_maskz_unpackhi_ps(0xffff, slot[2], slot[3]));
-  columns[0] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, xy01, xy23));
-  columns[1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(0xff, xy01, xy23));
-  columns[2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, zw01, zw23));
+  row_loads::load_rows<3>(row_of, columns);
 }
 
 // Where each lane's triangle comes from: its mesh's index rows, positions and normals (the positions where the mesh
