@@ -326,7 +326,7 @@ PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16
 
 // gather_lanes() in AVX-512 for a packet whose active lanes all hit untransformed instances (after
 // bake_single_instances, every instance of a mesh placed once): its index rows, positions and normals by row loads
-// (load_rows3), its barycentrics and directions by permutes; its uvs by 16-lane gathers when the lanes share one
+// (load_rows3), its barycentrics and directions by permutes; its uvs by row loads when the lanes share one
 // instance (packets mostly do), else lane by lane; or for a packet without an active lane (sky), by stores. The
 // same values in the same places. Returns false, writing nothing, for any other packet.
 PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int lanes, const int32_t* active,
@@ -345,37 +345,46 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
   if (!_mm512_mask_cmpneq_epi32_mask(on, instance_ids, broadcast(first))) {
     const Instance& instance = scene.instances[first];
     const Mesh& mesh = scene.meshes[instance.mesh];
-    // The uvs' gathers address by 32-bit signed element offsets.
-    constexpr size_t kMaxOffset = size_t(1) << 31;
-    if (!instance.identity || 2 * mesh.uvs[0].size() >= kMaxOffset || 2 * mesh.uvs[1].size() >= kMaxOffset) {
-      return false;
-    }
+    if (!instance.identity) return false;
     const __mmask16 has_normals = mesh.normals.empty() ? 0 : on;
     const auto indices = [&](int) { return mesh.indices.data(); };
     const auto positions = [&](int) { return mesh.positions.data(); };
     const auto normals = [&](int) { return mesh.normals.data(); };
     __m512i vertex[3];
     const __m512i primitives = _mm512_maskz_loadu_epi32(on, primitive);
-    if (_mm512_mask_cmpneq_epi32_mask(on, primitives, broadcast(primitive[__builtin_ctz(on)]))) {
-      gather_vertices_avx512<false>(on, has_normals, primitive, indices, positions, normals, out, vertex);
-    } else {
+    const uint32_t first_primitive = primitive[__builtin_ctz(on)];
+    const bool one_triangle = !_mm512_mask_cmpneq_epi32_mask(on, primitives, broadcast(first_primitive));
+    if (one_triangle) {
       gather_vertices_avx512<true>(on, has_normals, primitive, indices, positions, normals, out, vertex);
+    } else {
+      gather_vertices_avx512<false>(on, has_normals, primitive, indices, positions, normals, out, vertex);
     }
     gather_barycentrics_avx512(lanes, on, bary, ray_direction, out, g);
+    // The uvs: interpolate_uv, b0·uv0 + b1·uv1 + b2·uv2 summed left to right, of the one triangle's broadcast uvs or
+    // of each lane's by row loads (inactive lanes read vertex 0's, then hold zeros).
+    uint32_t lane_vertex[3][kMaxLanes];
+    if (!one_triangle) {
+      for (int k = 0; k < 3; ++k) _mm512_storeu_si512(lane_vertex[k], vertex[k]);
+    }
+    const uint32_t* triangle = &mesh.indices[3 * static_cast<size_t>(first_primitive)];
     for (int set = 0; set < 2; ++set) {
-      for (int c = 0; c < 2; ++c) {
-        __m512 uv = _mm512_setzero_ps();
-        if (!mesh.uvs[set].empty()) {  // interpolate_uv: b0·uv0 + b1·uv1 + b2·uv2, summed left to right
-          for (int k = 0; k < 3; ++k) {
-            const __m512i at = _mm512_add_epi32(_mm512_add_epi32(vertex[k], vertex[k]), broadcast(c));
-            const __m512 term = _mm512_mul_ps(_mm512_loadu_ps(out.barycentric[k]),
-                                              _mm512_mask_i32gather_ps(_mm512_setzero_ps(), on, at,
-                                                                       mesh.uvs[set].data(), 4));
-            uv = k == 0 ? term : _mm512_add_ps(uv, term);
-          }
+      const std::vector<Vec2>& uvs = mesh.uvs[set];
+      __m512 uv[2] = {_mm512_setzero_ps(), _mm512_setzero_ps()};
+      for (int k = 0; k < 3 && !uvs.empty(); ++k) {
+        __m512 at[2];
+        if (one_triangle) {
+          const Vec2 t = uvs[triangle[k]];
+          at[0] = _mm512_set1_ps(t.x), at[1] = _mm512_set1_ps(t.y);
+        } else {
+          row_loads::load_rows<2>([&](int i) { return &uvs[lane_vertex[k][i]].x; }, at);
         }
-        _mm512_storeu_ps(out.uv[set][c], _mm512_maskz_mov_ps(on, uv));
+        const __m512 b = _mm512_loadu_ps(out.barycentric[k]);
+        for (int c = 0; c < 2; ++c) {
+          const __m512 term = _mm512_mul_ps(b, at[c]);
+          uv[c] = k == 0 ? term : _mm512_add_ps(uv[c], term);
+        }
       }
+      for (int c = 0; c < 2; ++c) _mm512_storeu_ps(out.uv[set][c], _mm512_maskz_mov_ps(on, uv[c]));
     }
     store_lanes(has_normals, reinterpret_cast<uint32_t*>(g.has_normals), broadcast(1));
     store_lanes(on, out.mesh, broadcast(instance.mesh));
