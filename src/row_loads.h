@@ -1,6 +1,6 @@
-// row_loads.h — sixteen lanes' rows of two to four 32-bit values (a uv, a vertex's xyz, a texel's rgba) as the arrays of
-// their columns, in AVX-512: one load per lane and a 4×4 transpose per 128-bit block. On this machine's Zen 5 that
-// takes about a third of the time of one 16-lane gather per column (17 against 50 ns for nine rows' worth).
+// row_loads.h — sixteen lanes' rows of two to four 32-bit values (a uv, a vertex's xyz, a texel's rgba) as the
+// arrays of their columns, in AVX-512: one load per lane and a 4×4 transpose per 128-bit block. On this machine's
+// Zen 5 that takes about a third of the time of one 16-lane gather per column (17 against 50 ns for nine rows).
 #pragma once
 
 #include "isa_target.h"

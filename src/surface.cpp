@@ -168,17 +168,13 @@ struct GatheredLanes {
 }
 
 #if PHONGRT_AVX512_KERNELS
+using row_loads::load_rows;
+
 PHONGRT_TARGET_AVX512 inline __m512i broadcast(uint32_t x) { return _mm512_set1_epi32(static_cast<int>(x)); }
 
 // The lanes of `on` from `ids`, zeros elsewhere.
 PHONGRT_TARGET_AVX512 inline void store_lanes(__mmask16 on, uint32_t* to, __m512i ids) {
   _mm512_storeu_si512(to, _mm512_maskz_mov_epi32(on, ids));
-}
-
-// Rows of three 32-bit values, lane i's at row(i), as the arrays of their first, second and third values.
-template <class RowOfLane>
-PHONGRT_TARGET_AVX512 inline void load_rows3(RowOfLane row_of, __m512 (&columns)[3]) {
-  row_loads::load_rows<3>(row_of, columns);
 }
 
 // Where each lane's triangle comes from: its mesh's index rows, positions and normals (the positions where the mesh
@@ -299,7 +295,7 @@ PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16
     uint32_t lane_primitive[kMaxLanes];
     _mm512_storeu_si512(lane_primitive, _mm512_maskz_loadu_epi32(on, primitive));
     __m512 rows[3];
-    load_rows3(
+    load_rows<3>(
         [&](int i) { return reinterpret_cast<const float*>(indices_of(i) + 3 * static_cast<size_t>(lane_primitive[i])); },
         rows);
     for (int k = 0; k < 3; ++k) vertex[k] = _mm512_maskz_mov_epi32(on, _mm512_castps_si512(rows[k]));
@@ -312,8 +308,8 @@ PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16
       const Vec3 p = positions_of(first)[at[first]], n = has_normals ? normals_of(first)[at[first]] : Vec3(0.0f);
       for (int c = 0; c < 3; ++c) position[c] = _mm512_set1_ps(p[c]), normal[c] = _mm512_set1_ps(n[c]);
     } else {
-      load_rows3([&](int i) { return reinterpret_cast<const float*>(positions_of(i) + at[i]); }, position);
-      if (has_normals) load_rows3([&](int i) { return reinterpret_cast<const float*>(normals_of(i) + at[i]); }, normal);
+      load_rows<3>([&](int i) { return reinterpret_cast<const float*>(positions_of(i) + at[i]); }, position);
+      if (has_normals) load_rows<3>([&](int i) { return reinterpret_cast<const float*>(normals_of(i) + at[i]); }, normal);
     }
     for (int c = 0; c < 3; ++c) {
       const __m512 unit = _mm512_set1_ps(unit_triangle(k, c));
@@ -326,7 +322,7 @@ PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16
 
 // gather_lanes() in AVX-512 for a packet whose active lanes all hit untransformed instances (after
 // bake_single_instances, every instance of a mesh placed once): its index rows, positions and normals by row loads
-// (load_rows3), its barycentrics and directions by permutes; its uvs by row loads when the lanes share one
+// (load_rows), its barycentrics and directions by permutes; its uvs by row loads when the lanes share one
 // instance (packets mostly do), else lane by lane; or for a packet without an active lane (sky), by stores. The
 // same values in the same places. Returns false, writing nothing, for any other packet.
 PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int lanes, const int32_t* active,
@@ -376,7 +372,7 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
           const Vec2 t = uvs[triangle[k]];
           at[0] = _mm512_set1_ps(t.x), at[1] = _mm512_set1_ps(t.y);
         } else {
-          row_loads::load_rows<2>([&](int i) { return &uvs[lane_vertex[k][i]].x; }, at);
+          load_rows<2>([&](int i) { return &uvs[lane_vertex[k][i]].x; }, at);
         }
         const __m512 b = _mm512_loadu_ps(out.barycentric[k]);
         for (int c = 0; c < 2; ++c) {
