@@ -15,7 +15,17 @@ for ((i = 0; i < ${#args[@]}; ++i)); do
   [[ ${args[i]} == --width ]] && width=${args[i + 1]}
   [[ ${args[i]} == --height ]] && height=${args[i + 1]}
 done
-valgrind --tool=callgrind --callgrind-out-file="$out/cg" "$build/bench/count_work" "$@" >/dev/null 2>"$out/log" ||
+# Highway (libhwy, loaded through OpenImageIO's JPEG XL reader) times itself with rdtscp when it loads; valgrind 3.19
+# cannot run that instruction on hosts whose CPUID hides it, and stops with SIGILL before main(). A stand-in for that
+# one function, preloaded, lets the workload start; nothing phongrt runs calls it.
+preload=()
+if [[ $(ldd "$build/bench/count_work") == *libhwy.so* ]]; then
+  printf 'namespace hwy::platform { double TimerResolution() { return 1e-9; } }\n' > "$out/hwy_timer.cpp"
+  printf 'HWY_0 { global: *; };\n' > "$out/hwy_timer.map"
+  ${CXX:-c++} -O1 -shared -fPIC -Wl,--version-script="$out/hwy_timer.map" -o "$out/hwy_timer.so" "$out/hwy_timer.cpp" &&
+    preload=(env LD_PRELOAD="$out/hwy_timer.so")
+fi
+"${preload[@]}" valgrind --tool=callgrind --callgrind-out-file="$out/cg" "$build/bench/count_work" "$@" >/dev/null 2>"$out/log" ||
   { cat "$out/log" >&2; exit 1; }
 callgrind_annotate --inclusive=yes "$out/cg" 2>/dev/null | grep -v "=>" > "$out/costs"
 cost() { grep -E "$1" "$out/costs" | head -1 | awk '{gsub(",", "", $1); print $1}'; }

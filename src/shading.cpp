@@ -5,8 +5,10 @@
 #include "isa_target.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 namespace phongrt {
 namespace {

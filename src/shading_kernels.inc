@@ -302,20 +302,27 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   // Materials: ambient and emission are unlit terms. Each material of the packet is evaluated once, over the lanes
   // on it (packets mostly lie on one): an untextured one at one lane and copied to the others, a textured one at
   // every lane at once.
-  MaterialLanes materials{};  // (inactive lanes: read, then discarded by prepare_evaluations)
-  int32_t pending[W];  // active lanes whose material is still to be evaluated
-  for (int lane = 0; lane < W; ++lane) pending[lane] = active[lane];
-  for (int first = 0; first < W; ++first) {
-    if (!pending[first]) continue;
+  // The first material's untextured terms go to every lane, not only to its own: later materials overwrite their
+  // lanes, and inactive lanes are read, then discarded by prepare_evaluations' and the block sums' selects. So no
+  // lane is left unset and nothing needs clearing first.
+  MaterialLanes materials;
+  uint32_t pending = 0;  // active lanes whose material is still to be evaluated, a bit each
+  for (int lane = 0; lane < W; ++lane) pending |= active[lane] != 0 ? 1u << lane : 0u;
+  for (bool first_material = true; pending != 0; first_material = false) {
+    const int first = std::countr_zero(pending);
     const uint32_t index = surface.material[first];
     const Material& material = scene.materials[index];
     int32_t on[W];  // the pending lanes on this material
-    #pragma omp simd
+    uint32_t on_bits = 0;
+    #pragma omp simd reduction(|:on_bits)
     for (int lane = 0; lane < W; ++lane) {
-      on[lane] = ((pending[lane] != 0) & (surface.material[lane] == index)) ? -1 : 0;
-      pending[lane] = on[lane] ? 0 : pending[lane];
+      const bool lane_on = (((pending >> lane) & 1u) != 0) & (surface.material[lane] == index);
+      on[lane] = lane_on ? -1 : 0;
+      on_bits |= lane_on ? 1u << lane : 0u;
     }
+    pending &= ~on_bits;
     if (!is_uniform(material)) {
+      if (first_material) materials = MaterialLanes{};  // a textured material sets only its own lanes
       evaluate_textured_lanes(context, material, surface, ambient_light, on, materials, out);
       continue;
     }
@@ -330,26 +337,35 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
     const ReflectionParams params = terms.params;
     const Color ambient = terms.ambient, emission = terms.emission, albedo = terms.albedo;
     const int32_t phong_lobe = uses_phong_lobe(params.model, params.normalization) ? 1 : 0;  // set_material's
-    for (int c = 0; c < 3; ++c) {
-      const float kd = params.kd[c], ks = params.ks[c], a = ambient[c], e = emission[c], albedo_c = albedo[c];
-      const float color = a + e;
+    const float shininess = params.shininess;
+    // Every lane (kEvery: what a lane held before is not read) or the lanes on the material.
+    const auto set_lanes = [&](auto every) {
+      constexpr bool kEvery = decltype(every)::value;
+      for (int c = 0; c < 3; ++c) {
+        const float kd = params.kd[c], ks = params.ks[c], a = ambient[c], e = emission[c], albedo_c = albedo[c];
+        const float color = a + e;
+        #pragma omp simd
+        for (int lane = 0; lane < W; ++lane) {
+          const bool lane_on = kEvery || on[lane] != 0;
+          materials.kd[c][lane] = lane_on ? kd : materials.kd[c][lane];
+          materials.ks[c][lane] = lane_on ? ks : materials.ks[c][lane];
+          out.ambient[c][lane] = lane_on ? a : out.ambient[c][lane];
+          out.emission[c][lane] = lane_on ? e : out.emission[c][lane];
+          out.albedo[c][lane] = lane_on ? albedo_c : out.albedo[c][lane];
+          out.color[c][lane] = lane_on ? color : out.color[c][lane];
+        }
+      }
       #pragma omp simd
       for (int lane = 0; lane < W; ++lane) {
-        const bool lane_on = on[lane] != 0;
-        materials.kd[c][lane] = lane_on ? kd : materials.kd[c][lane];
-        materials.ks[c][lane] = lane_on ? ks : materials.ks[c][lane];
-        out.ambient[c][lane] = lane_on ? a : out.ambient[c][lane];
-        out.emission[c][lane] = lane_on ? e : out.emission[c][lane];
-        out.albedo[c][lane] = lane_on ? albedo_c : out.albedo[c][lane];
-        out.color[c][lane] = lane_on ? color : out.color[c][lane];
+        const bool lane_on = kEvery || on[lane] != 0;
+        materials.shininess[lane] = lane_on ? shininess : materials.shininess[lane];
+        materials.phong_lobe[lane] = lane_on ? phong_lobe : materials.phong_lobe[lane];
       }
-    }
-    const float shininess = params.shininess;
-    #pragma omp simd
-    for (int lane = 0; lane < W; ++lane) {
-      const bool lane_on = on[lane] != 0;
-      materials.shininess[lane] = lane_on ? shininess : materials.shininess[lane];
-      materials.phong_lobe[lane] = lane_on ? phong_lobe : materials.phong_lobe[lane];
+    };
+    if (first_material) {
+      set_lanes(std::true_type{});
+    } else {
+      set_lanes(std::false_type{});
     }
   }
 
