@@ -328,7 +328,10 @@ void map_instances(const RayPacket<W>& packet, const LaneMask<W>& active, const 
 }
 
 #if PHONGRT_AVX512_KERNELS
-// map_instances of a packet of 16 in AVX-512: one masked gather instead of a branch per lane.
+// map_instances of a packet of 16 in AVX-512: one masked gather instead of a branch per lane, or, for a scene of at
+// most 16 geometries, one permute of the whole table (on this host a gather's latency delays the hit records'
+// prefetch that reads the ids next: BoxTextured, Duck and SheenCloth frames 4-5% faster; a 64-entry table by two
+// permutes gained nothing on the hall's 49 geometries).
 PHONGRT_TARGET_AVX512 void map_instances_avx512(const RayPacket<16>& packet, const LaneMask<16>& active,
                                                 const std::vector<uint32_t>& instance_by_geom, uint32_t* instance) {
   const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
@@ -338,6 +341,13 @@ PHONGRT_TARGET_AVX512 void map_instances_avx512(const RayPacket<16>& packet, con
   const __mmask16 hit = _mm512_mask_cmpneq_epi32_mask(on, geom, invalid) &
                         _mm512_cmplt_epu32_mask(top, _mm512_set1_epi32(static_cast<int>(instance_by_geom.size())));
   const __m512i none = _mm512_set1_epi32(static_cast<int>(kNoId));
+  const size_t geometries = instance_by_geom.size();
+  if (geometries <= 16) {  // the whole table in one register: a permute, not a gather
+    const auto in_table = static_cast<__mmask16>((1u << geometries) - 1u);
+    const __m512i table = _mm512_maskz_loadu_epi32(in_table, instance_by_geom.data());
+    _mm512_storeu_si512(instance, _mm512_mask_permutexvar_epi32(none, hit, top, table));
+    return;
+  }
   _mm512_storeu_si512(instance, _mm512_mask_i32gather_epi32(none, hit, top, instance_by_geom.data(), 4));
 }
 #endif

@@ -296,6 +296,53 @@ TEST(Render, BakingMovesLargeArraysWithTheirValuesAndPadding) {
   EXPECT_EQ(after.indices, before.indices);
 }
 
+// instances_of maps every lane's Embree ids to the scene's instance, whatever the table's size (the AVX-512 path looks
+// scenes of up to 16 geometries up by a permute, larger ones by a gather): geometry ids differ from instance indices
+// (an empty mesh comes first and gets no geometry), two instances share a mesh (an Embree instance: inst_id is set),
+// one lane misses and one is inactive.
+TEST(Accel, InstancesOfAPacketNameEachLanesInstanceForAnyNumberOfGeometries) {
+  for (const int own : {1, 13, 14, 15, 30}) {  // with the two shared instances: 3, 15, 16, 17 and 32 geometries
+    Scene scene;
+    scene.materials.push_back(test::plain_material(Color(0.5f)));
+    add_mesh_object(scene, Mesh{}, Mat4(1.0f), "empty");  // instance 0: no triangles, no geometry
+    for (int j = 0; j < own; ++j) {
+      add_mesh_object(scene, make_plane(1.0f, 1.0f), glm::translate(Mat4(1.0f), Vec3(2.0f * j, 0.0f, 0.0f)),
+                      "quad" + std::to_string(j));
+    }
+    scene.meshes.push_back(make_plane(1.0f, 1.0f));
+    const auto shared = static_cast<uint32_t>(scene.meshes.size() - 1);
+    for (int k = 0; k < 2; ++k) {
+      scene.objects.push_back("shared" + std::to_string(k));
+      scene.instances.push_back(make_instance(shared, static_cast<uint32_t>(scene.objects.size() - 1),
+                                              glm::translate(Mat4(1.0f), Vec3(2.0f * (own + k), 0.0f, 0.0f))));
+    }
+    bake_single_instances(scene);
+    const Accel accel(scene);
+    const int targets = own + 2;  // instance 1 + j sits at x = 2j
+    RayPacket<16> packet;
+    LaneMask<16> active;
+    uint32_t expected[16];
+    for (int lane = 0; lane < 16; ++lane) {
+      const int j = (lane * 7) % targets;
+      const float x = lane == 5 ? -10.0f : 2.0f * j;  // lane 5 misses
+      packet.set_ray(lane, Ray{Vec3(x, 5.0f, 0.1f), Vec3(0.0f, -1.0f, 0.0f), 0.0f, kInfinity});
+      active.lanes[lane] = lane == 9 ? 0 : -1;  // lane 9 is inactive
+      expected[lane] = lane == 5 || lane == 9 ? kNoId : static_cast<uint32_t>(1 + j);
+    }
+    accel.intersect(packet, active);
+    uint32_t got[16];
+    accel.instances_of(packet, active, got);
+    for (int lane = 0; lane < 16; ++lane) {
+      EXPECT_EQ(got[lane], expected[lane]) << own + 2 << " geometries, lane " << lane;
+      if (lane == 5 || lane == 9) continue;
+      EXPECT_EQ(got[lane], accel.instance_of(packet.geom_id[lane], packet.inst_id[lane])) << lane;
+      // Both kinds of id were looked up: the baked quads' geometry ids, the shared mesh's instance ids.
+      const bool instanced = (lane * 7) % targets >= own;
+      EXPECT_EQ(packet.inst_id[lane] != kNoId, instanced) << own + 2 << " geometries, lane " << lane;
+    }
+  }
+}
+
 TEST(Render, PacketWidthsGiveTheSameImage) {
   const Scene scene = make_default_scene();
   const Accel accel(scene);
