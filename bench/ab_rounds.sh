@@ -8,7 +8,8 @@
 # then A in the next round), one thread, CPU time, 5 frames, no memory runs and no models. Printed per scene, as
 # medians over the rounds: each binary's render / ceiling and all AOVs / ceiling (measured frame by frame inside one
 # process, so they survive a change of the host's speed between runs), and B/A of ms per frame (which does not:
-# trust it only when the rounds' own ms agree). Needs python3 for the medians.
+# trust it only when the rounds' own ms agree). Each run is of a fresh copy of its binary (see below). Needs python3
+# for the medians.
 set -euo pipefail
 usage() { echo "usage: $0 A_BENCH B_BENCH [SCENES [ROUNDS [WIDTH HEIGHT]]] [-- MORE BENCH OPTIONS]" >&2; exit 2; }
 positional=()
@@ -31,6 +32,11 @@ for ((r = 0; r < rounds; ++r)); do
   for side in "${order[@]}"; do
     bin=$a
     [[ $side == b ]] && bin=$b
+    # A fresh copy of the binary for each run: on this VM one copy of a file can run 10% slower than another
+    # byte-identical copy, for as long as its pages stay cached (where its code landed in memory). Copies kept to the
+    # end, so that no run reuses another's pages.
+    cp "$bin" "$out/bench.$side.$r"
+    bin=$out/bench.$side.$r
     "$bin" --scenes "$scenes" --width "$width" --height "$height" --frames 5 --threads 1 --cpu-time --no-memory \
       --models '' --json "$out/$side.$r.json" "${more[@]}" >/dev/null 2>"$out/log" || { cat "$out/log" >&2; exit 1; }
   done
