@@ -22,6 +22,13 @@ struct TracedPacket {
 
 const Mesh& mesh_of(const Scene& scene, uint32_t instance) { return scene.meshes[scene.instances[instance].mesh]; }
 
+// The pixel-sample patterns' keys of the block at (bx, by): a block's packets, one per pixel sample, are traced one
+// after another and share them.
+struct BlockPatternKeys {
+  int bx = -1, by = -1;
+  SobolKeyLanes keys;
+};
+
 // Prefetches the vertex data of a traced packet's hits (their index rows were prefetched when it was traced).
 template <int W>
 void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
@@ -41,7 +48,7 @@ void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
 // given) into `t`, their index rows prefetched. The camera rays are generate_ray's operations, lane-parallel.
 template <int W>
 void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPacket<W>& __restrict packet,
-                  TracedPacket<W>& __restrict t, uint64_t& primary_rays) {
+                  TracedPacket<W>& __restrict t, uint64_t& primary_rays, BlockPatternKeys& patterns) {
   constexpr int BW = 4;
   const RenderOptions& options = job.options;
   const CameraRays& cam = job.camera;
@@ -55,14 +62,19 @@ void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPack
     t.offset[lane] = Vec2(0.5f);  // pixel_sample_offset at one sample per pixel
   }
   if (spp > 1) {  // pixel_sample_offset of the active lanes, their Sobol points a packet at a time
-    uint32_t index[W], seed[W];
-    float u[W], v[W];
+    if (patterns.bx != bx || patterns.by != by) {  // the block's first sample: its pixels' pattern keys
+      uint32_t seed[W];
 #pragma omp simd
-    for (int lane = 0; lane < W; ++lane) {
-      index[lane] = static_cast<uint32_t>(s);
-      seed[lane] = pattern_seed(t.pixel_x[lane], t.pixel_y[lane], SampleDimension::pixel, 0, options.seed);
+      for (int lane = 0; lane < W; ++lane) {
+        seed[lane] = pattern_seed(t.pixel_x[lane], t.pixel_y[lane], SampleDimension::pixel, 0, options.seed);
+      }
+      sobol_owen_keys_lanes(W, seed, patterns.keys);
+      patterns.bx = bx, patterns.by = by;
     }
-    sobol_owen_2d_lanes(W, index, seed, u, v);
+    uint32_t index[W];
+    float u[W], v[W];
+    for (int lane = 0; lane < W; ++lane) index[lane] = static_cast<uint32_t>(s);
+    sobol_owen_2d_lanes(W, index, patterns.keys, u, v);
     for (int lane = 0; lane < W; ++lane) {
       if (t.active.lanes[lane]) t.offset[lane] = filtered_offset(options, Vec2(u[lane], v[lane]));
     }
@@ -161,11 +173,12 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
   TracedPacket<W> ring[3];
+  BlockPatternKeys patterns;  // of the block traced last
 
   const auto trace = [&](int k, TracedPacket<W>& t) {
     const int s = k % spp, block = k / spp;
     trace_packet(job, x0 + (block % blocks_x) * BW, y0 + (block / blocks_x) * BH, s, x1, y1, packet, t,
-                 scratch.primary_rays);
+                 scratch.primary_rays, patterns);
   };
 
   if (packets > 0) trace(0, ring[0]);

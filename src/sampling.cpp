@@ -3,6 +3,8 @@
 
 #include "isa_target.h"
 
+#include <algorithm>
+
 namespace phongrt {
 namespace {
 
@@ -38,36 +40,57 @@ namespace {
   return index;
 }
 
-// sobol_owen_2d() as fixed-point pairs. The index is shuffled by a nested uniform scramble (reverse, permute,
-// reverse), then both dimensions are scrambled the same way. The first dimension is the shuffled index
-// bit-reversed (van der Corput), so its scramble starts from the shuffled index itself; the second starts from
+// The scramble keys of a seed: the index shuffle's, then each dimension's.
+[[gnu::always_inline]] inline uint32_t shuffle_key(uint32_t seed) { return mix_bits(seed ^ 0xa511e9b3u); }
+[[gnu::always_inline]] inline uint32_t first_key(uint32_t seed) { return mix_bits(seed ^ 0x63d83595u); }
+[[gnu::always_inline]] inline uint32_t second_key(uint32_t seed) { return mix_bits(seed ^ 0x2f1c4e7du); }
+
+// sobol_owen_2d() as fixed-point pairs, from its seed's keys. The index is shuffled by a nested uniform scramble
+// (reverse, permute, reverse), then both dimensions are scrambled the same way. The first dimension is the shuffled
+// index bit-reversed (van der Corput), so its scramble starts from the shuffled index itself; the second starts from
 // sobol_second_reversed(): four bit reversals in all, no loop over the index's bits.
-[[gnu::always_inline]] inline void sobol_owen_bits(uint32_t index, uint32_t seed, uint32_t& d0, uint32_t& d1) {
-  const uint32_t shuffled = reverse_bits(laine_karras_permutation(reverse_bits(index), mix_bits(seed ^ 0xa511e9b3u)));
-  d0 = reverse_bits(laine_karras_permutation(shuffled, mix_bits(seed ^ 0x63d83595u)));
-  d1 = reverse_bits(laine_karras_permutation(sobol_second_reversed(shuffled), mix_bits(seed ^ 0x2f1c4e7du)));
+[[gnu::always_inline]] inline void sobol_owen_bits(uint32_t index, uint32_t shuffle, uint32_t first, uint32_t second,
+                                                   uint32_t& d0, uint32_t& d1) {
+  const uint32_t shuffled = reverse_bits(laine_karras_permutation(reverse_bits(index), shuffle));
+  d0 = reverse_bits(laine_karras_permutation(shuffled, first));
+  d1 = reverse_bits(laine_karras_permutation(sobol_second_reversed(shuffled), second));
 }
 
-// sobol_owen_2d_lanes() in the form the compiler gives the loop for the target it is compiled for.
-[[gnu::always_inline]] inline void sobol_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u,
+// The lane loops in the form the compiler gives them for the target they are compiled for.
+[[gnu::always_inline]] inline void key_lanes(int lanes, const uint32_t* seed, SobolKeyLanes& keys) {
+#pragma omp simd
+  for (int i = 0; i < lanes; ++i) {
+    keys.shuffle[i] = shuffle_key(seed[i]);
+    keys.first[i] = first_key(seed[i]);
+    keys.second[i] = second_key(seed[i]);
+  }
+}
+
+[[gnu::always_inline]] inline void sobol_lanes(int lanes, const uint32_t* index, const SobolKeyLanes& keys, float* u,
                                                float* v) {
 #pragma omp simd
   for (int i = 0; i < lanes; ++i) {
     uint32_t d0, d1;
-    sobol_owen_bits(index[i], seed[i], d0, d1);
+    sobol_owen_bits(index[i], keys.shuffle[i], keys.first[i], keys.second[i], d0, d1);
     u[i] = bits_to_unit_float(d0);
     v[i] = bits_to_unit_float(d1);
   }
 }
 
-void sobol_lanes_baseline(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v) {
-  sobol_lanes(lanes, index, seed, u, v);
+void key_lanes_baseline(int lanes, const uint32_t* seed, SobolKeyLanes& keys) { key_lanes(lanes, seed, keys); }
+
+void sobol_lanes_baseline(int lanes, const uint32_t* index, const SobolKeyLanes& keys, float* u, float* v) {
+  sobol_lanes(lanes, index, keys, u, v);
 }
 
 #if PHONGRT_AVX512_KERNELS
-PHONGRT_TARGET_AVX512 void sobol_lanes_avx512(int lanes, const uint32_t* index, const uint32_t* seed, float* u,
+PHONGRT_TARGET_AVX512 void key_lanes_avx512(int lanes, const uint32_t* seed, SobolKeyLanes& keys) {
+  key_lanes(lanes, seed, keys);
+}
+
+PHONGRT_TARGET_AVX512 void sobol_lanes_avx512(int lanes, const uint32_t* index, const SobolKeyLanes& keys, float* u,
                                               float* v) {
-  sobol_lanes(lanes, index, seed, u, v);
+  sobol_lanes(lanes, index, keys, u, v);
 }
 #endif
 
@@ -97,16 +120,35 @@ void orthonormal_basis(Vec3 n, Vec3& t, Vec3& b) {
 
 Vec2 sobol_owen_2d(uint32_t index, uint32_t seed) {
   uint32_t d0, d1;
-  sobol_owen_bits(index, seed, d0, d1);
+  sobol_owen_bits(index, shuffle_key(seed), first_key(seed), second_key(seed), d0, d1);
   return {bits_to_unit_float(d0), bits_to_unit_float(d1)};
 }
 
-void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v) {
+void sobol_owen_keys_lanes(int lanes, const uint32_t* seed, SobolKeyLanes& keys) {
+  lanes = std::min(lanes, kMaxLanes);  // the key arrays' size
   if (lanes <= 0) return;
 #if PHONGRT_AVX512_KERNELS
-  if (best_isa() == Isa::avx512) return sobol_lanes_avx512(lanes, index, seed, u, v);
+  if (best_isa() == Isa::avx512) return key_lanes_avx512(lanes, seed, keys);
 #endif
-  sobol_lanes_baseline(lanes, index, seed, u, v);
+  key_lanes_baseline(lanes, seed, keys);
+}
+
+void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const SobolKeyLanes& keys, float* u, float* v) {
+  lanes = std::min(lanes, kMaxLanes);
+  if (lanes <= 0) return;
+#if PHONGRT_AVX512_KERNELS
+  if (best_isa() == Isa::avx512) return sobol_lanes_avx512(lanes, index, keys, u, v);
+#endif
+  sobol_lanes_baseline(lanes, index, keys, u, v);
+}
+
+void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v) {
+  for (int start = 0; start < lanes; start += kMaxLanes) {  // in runs of kMaxLanes: the keys' size
+    const int run = std::min(lanes - start, kMaxLanes);
+    SobolKeyLanes keys;
+    sobol_owen_keys_lanes(run, seed + start, keys);
+    sobol_owen_2d_lanes(run, index + start, keys, u + start, v + start);
+  }
 }
 
 }  // namespace phongrt

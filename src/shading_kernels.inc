@@ -202,12 +202,14 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
                      uint64_t& shadow_rays) {
   const ShadingOptions& options = context.options;
   float open[W] = {};
-  uint32_t seed[W], index[W];  // the lanes' patterns, one seed for all their samples
+  uint32_t seed[W], index[W];  // the lanes' patterns, one seed (and its scramble keys) for all their samples
 #pragma omp simd
   for (int lane = 0; lane < W; ++lane) {
     seed[lane] = pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane], SampleDimension::ambient_occlusion, 0,
                               context.seed);
   }
+  SobolKeyLanes keys;
+  sobol_owen_keys_lanes(W, seed, keys);
   for (int j = 0; j < options.ao_samples; ++j) {
     RayPacket<W> rays;
     LaneMask<W> traced;
@@ -215,7 +217,7 @@ void occlude_ambient(const ShadingContext& context, const ShadingBatch<W>& batch
     for (int lane = 0; lane < W; ++lane) {
       index[lane] = batch.sample_index[lane] * static_cast<uint32_t>(options.ao_samples) + static_cast<uint32_t>(j);
     }
-    sobol_owen_2d_lanes(W, index, seed, su, sv);
+    sobol_owen_2d_lanes(W, index, keys, su, sv);
     for (int lane = 0; lane < W; ++lane) {
       if (!batch.active.lanes[lane]) continue;
       const SurfacePoint sp = batch.surface.point(lane);
@@ -403,13 +405,16 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
       Vec2 u[W];
       for (int lane = 0; lane < W; ++lane) u[lane] = Vec2(0.5f);  // what shadow_sample_point gives a light without extent
       // shadow_sample_point's patterns: one seed per lane for all of the light's samples, a packet's points at once.
-      uint32_t seed[W], index[W];
+      uint32_t index[W];
+      SobolKeyLanes keys;  // the seeds' scramble keys, derived once for all of the light's samples
       if (area) {
+        uint32_t seed[W];
 #pragma omp simd
         for (int lane = 0; lane < W; ++lane) {
           seed[lane] = pattern_seed(batch.pixel_x[lane], batch.pixel_y[lane], SampleDimension::shadow,
                                     static_cast<uint32_t>(l), context.seed);
         }
+        sobol_owen_keys_lanes(W, seed, keys);
       }
       for (int j = 0; j < samples; ++j) {
         RayPacket<W> rays;
@@ -420,7 +425,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           for (int lane = 0; lane < W; ++lane) {
             index[lane] = batch.sample_index[lane] * static_cast<uint32_t>(samples) + static_cast<uint32_t>(j);
           }
-          sobol_owen_2d_lanes(W, index, seed, su, sv);
+          sobol_owen_2d_lanes(W, index, keys, su, sv);
           for (int lane = 0; lane < W; ++lane) u[lane] = active[lane] ? Vec2(su[lane], sv[lane]) : u[lane];
         }
         illuminate_lanes<W>(active, surface, evaluations, options.normalization, light, uniform, u, options.mode, c);

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <set>
 #include <vector>
 
@@ -98,6 +100,31 @@ TEST(Sampling, LanesGiveTheScalarPoints) {
     }
     EXPECT_EQ(u[lanes], -1.0f);  // nothing written past the lanes
     EXPECT_EQ(v[lanes], -1.0f);
+  }
+}
+
+TEST(Sampling, KeysDerivedOnceGiveTheScalarPointsAtEveryIndex) {
+  // A pattern's keys derived once and drawn at several indices, as a pixel's samples and an area light's shadow
+  // samples draw them: each point is the reference's.
+  uint32_t state = 11;
+  const auto next = [&state] { return state = state * 1664525u + 1013904223u; };
+  for (const int lanes : {1, 5, 16}) {
+    uint32_t seed[kMaxLanes];
+    for (int i = 0; i < lanes; ++i) seed[i] = next();
+    SobolKeyLanes keys;
+    sobol_owen_keys_lanes(lanes, seed, keys);
+    for (uint32_t draw = 0; draw < 6; ++draw) {
+      uint32_t index[kMaxLanes];
+      float u[kMaxLanes + 1], v[kMaxLanes + 1];
+      std::fill(u, u + kMaxLanes + 1, -1.0f), std::fill(v, v + kMaxLanes + 1, -1.0f);
+      for (int i = 0; i < lanes; ++i) index[i] = draw < 4 ? draw : next();  // the same sample on every lane, then any
+      sobol_owen_2d_lanes(lanes, index, keys, u, v);
+      for (int i = 0; i < lanes; ++i) {
+        EXPECT_EQ(Vec2(u[i], v[i]), reference_sobol_owen_2d(index[i], seed[i])) << lanes << " lanes, draw " << draw;
+      }
+      EXPECT_EQ(u[lanes], -1.0f);  // nothing written past the lanes
+      EXPECT_EQ(v[lanes], -1.0f);
+    }
   }
 }
 

@@ -41,6 +41,18 @@ Vec2 sobol_owen_2d(uint32_t index, uint32_t seed);
 /// registers where the CPU has them.
 void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const uint32_t* seed, float* u, float* v);
 
+/// The three scramble keys sobol_owen_2d derives from each lane's seed (the index shuffle's and each dimension's).
+/// A pattern drawn at several indices (a pixel's samples, an area light's shadow samples) derives them once.
+struct SobolKeyLanes {
+  uint32_t shuffle[kMaxLanes], first[kMaxLanes], second[kMaxLanes];
+};
+
+/// The keys of seed[i] for i < lanes.
+void sobol_owen_keys_lanes(int lanes, const uint32_t* seed, SobolKeyLanes& keys);
+
+/// sobol_owen_2d_lanes() from the seeds' keys (sobol_owen_keys_lanes of the same lanes): the same points, bit for bit.
+void sobol_owen_2d_lanes(int lanes, const uint32_t* index, const SobolKeyLanes& keys, float* u, float* v);
+
 /// Maps the unit square to the unit disc, keeping stratification (Shirley & Chiu 1997, concentric map).
 Vec2 concentric_disk(Vec2 u);
 
