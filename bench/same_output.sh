@@ -2,8 +2,8 @@
 # Do two builds of phongrt write the same bits? For changes meant to be speed only. Usage:
 #   bench/same_output.sh A_PHONGRT B_PHONGRT
 #   e.g. bench/same_output.sh /tmp/base/phongrt build/release/phongrt
-# Renders every scene in scenes/ under 15 option sets (shading modes, models, profiles, every AOV at 1, 2 and 4
-# samples, ambient occlusion, both packet widths, tiles of 16, 13, 12, 7 and 6) at 320×180, the default scene and the
+# Renders every scene in scenes/ under 16 option sets (shading modes, models, profiles, every AOV at 1, 2 and 4
+# samples, 11 samples, ambient occlusion, both packet widths, tiles of 16, 13, 12, 7 and 6) at 320×180, the default scene and the
 # Cornell box at three more sizes, and 12 sun studies (6 option sets × 2 scenes, every file they write), with both
 # binaries, and compares each output byte for byte (JSON files with the output folder's path masked). Where the
 # shared scenes folder (../shared/scenes) is present, also its glTF and OBJ models (textures, wrap modes, alpha,
@@ -44,7 +44,7 @@ both() {  # both NAME ARGS... (with @OUT@ for the output path): runs both binari
 sets=("--aov all" "" "--shading flat" "--shading gouraud" "--model phong" "--profile three" "--profile khr"
       "--spp 4 --aov all" "--ao-samples 4" "--spp 2 --aov all --tile-size 13" "--aov all --tile-size 7 --threads 1"
       "--aov all --tile-size 12" "--aov all --packet-width 8" "--aov all --packet-width 8 --tile-size 6"
-      "--aov all --packet-width 8 --spp 2")
+      "--aov all --packet-width 8 --spp 2" "--spp 11 --tile-size 13")
 for scene in scenes/*.json; do
   for i in "${!sets[@]}"; do
     name=$(basename "$scene" .json).$i.exr

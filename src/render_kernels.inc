@@ -22,11 +22,16 @@ struct TracedPacket {
 
 const Mesh& mesh_of(const Scene& scene, uint32_t instance) { return scene.meshes[scene.instances[instance].mesh]; }
 
-// The pixel-sample patterns' keys of the block at (bx, by): a block's packets, one per pixel sample, are traced one
-// after another and share them.
-struct BlockPatternKeys {
+// The pixel-sample patterns of the block at (bx, by): a block's packets, one per pixel sample, are traced one after
+// another and share their pixels' keys. The points of up to kAhead samples are drawn at once: each point is a chain
+// of dependent integer operations, and several chains side by side keep the core busy where one would leave it
+// waiting.
+struct BlockPatterns {
+  static constexpr int kAhead = 8;
   int bx = -1, by = -1;
   SobolKeyLanes keys;
+  int first = 0, count = 0;  // the samples whose points are drawn: [first, first + count)
+  float u[kAhead][kMaxLanes], v[kAhead][kMaxLanes];
 };
 
 // Prefetches the vertex data of a traced packet's hits (their index rows were prefetched when it was traced).
@@ -48,7 +53,7 @@ void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
 // given) into `t`, their index rows prefetched. The camera rays are generate_ray's operations, lane-parallel.
 template <int W>
 void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPacket<W>& __restrict packet,
-                  TracedPacket<W>& __restrict t, uint64_t& primary_rays, BlockPatternKeys& patterns) {
+                  TracedPacket<W>& __restrict t, uint64_t& primary_rays, BlockPatterns& patterns) {
   constexpr int BW = 4;
   const RenderOptions& options = job.options;
   const CameraRays& cam = job.camera;
@@ -70,11 +75,19 @@ void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPack
       }
       sobol_owen_keys_lanes(W, seed, patterns.keys);
       patterns.bx = bx, patterns.by = by;
+      patterns.count = 0;
     }
-    uint32_t index[W];
-    float u[W], v[W];
-    for (int lane = 0; lane < W; ++lane) index[lane] = static_cast<uint32_t>(s);
-    sobol_owen_2d_lanes(W, index, patterns.keys, u, v);
+    if (s < patterns.first || s >= patterns.first + patterns.count) {
+      patterns.first = s;
+      patterns.count = std::min(BlockPatterns::kAhead, spp - s);
+      for (int j = 0; j < patterns.count; ++j) {
+        uint32_t index[W];
+        for (int lane = 0; lane < W; ++lane) index[lane] = static_cast<uint32_t>(s + j);
+        sobol_owen_2d_lanes(W, index, patterns.keys, patterns.u[j], patterns.v[j]);
+      }
+    }
+    const float* u = patterns.u[s - patterns.first];
+    const float* v = patterns.v[s - patterns.first];
     for (int lane = 0; lane < W; ++lane) {
       if (t.active.lanes[lane]) t.offset[lane] = filtered_offset(options, Vec2(u[lane], v[lane]));
     }
@@ -173,7 +186,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
   TracedPacket<W> ring[3];
-  BlockPatternKeys patterns;  // of the block traced last
+  BlockPatterns patterns;  // of the block traced last
 
   const auto trace = [&](int k, TracedPacket<W>& t) {
     const int s = k % spp, block = k / spp;
