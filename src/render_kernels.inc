@@ -66,7 +66,7 @@ void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPack
     t.active.lanes[lane] = px < x1 && py < y1 ? -1 : 0;
     t.offset[lane] = Vec2(0.5f);  // pixel_sample_offset at one sample per pixel
   }
-  if (spp > 1) {  // pixel_sample_offset of the active lanes, their Sobol points a packet at a time
+  if (spp > 1) {  // pixel_sample_offset of the active lanes, their Sobol points from the block's pattern cache
     if (patterns.bx != bx || patterns.by != by) {  // the block's first sample: its pixels' pattern keys
       uint32_t seed[W];
 #pragma omp simd
