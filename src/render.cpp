@@ -78,7 +78,24 @@ struct Job {
   ShadingContext shading;
   Film* film;                  // null: only record hits
   Color background;
+  bool prefetch_hits = true;   // prefetch the hit records' mesh data (not for meshes that stay in the caches)
 };
+
+// Whether the meshes' data a hit record reads (index rows, positions, normals, uvs) is more than a core's L2 keeps
+// (1 MiB on the development VM): below that the tile kernel's software prefetches of it only cost instructions.
+// Measured there (docs/performance.md, twenty-fifth session): without them BoxTextured and Duck (kilobytes) ran 3.5%
+// and 2.4% faster; above it they pay or break even (without them the terrain and the spheres of 1M triangles, 24 MB
+// each, ran 2.1% and 0.6% slower, SheenCloth, 3 MB, 0.3-1% slower, the hall, 7 MB, 1.5% faster).
+bool meshes_outgrow_the_caches(const Scene& scene) {
+  constexpr size_t kCacheBytes = size_t{1} << 20;
+  size_t bytes = 0;
+  for (const Mesh& mesh : scene.meshes) {
+    bytes += mesh.indices.size() * sizeof(uint32_t) + mesh.positions.size() * sizeof(Vec3) +
+             mesh.normals.size() * sizeof(Vec3) + (mesh.uvs[0].size() + mesh.uvs[1].size()) * sizeof(Vec2);
+    if (bytes > kCacheBytes) return true;
+  }
+  return false;
+}
 
 // Where in its pixel a sample with the pattern's point u lies, for the pixel filter (pixel_sample_offset's second
 // half).
@@ -421,6 +438,7 @@ void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, con
   job.shading.trace_every_light = options.aovs.has(Aov::light_visibility) || options.aovs.has(Aov::light_occluder);
   job.shading.find_occluders = options.aovs.has(Aov::light_occluder);
   prepare_uniform_terms(job.shading);
+  job.prefetch_hits = meshes_outgrow_the_caches(scene);
 
   const int width = options.packet_width ? options.packet_width : Accel::native_packet_width();
   const Isa isa = best_isa();

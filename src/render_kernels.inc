@@ -131,7 +131,7 @@ void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPack
     traced += t.active.lanes[lane] ? 1u : 0u;
   }
   primary_rays += traced;
-  for (int lane = 0; lane < W; ++lane) {
+  for (int lane = 0; job.prefetch_hits && lane < W; ++lane) {
     if (t.instance[lane] != kNoId) {
       __builtin_prefetch(&mesh_of(job.scene, t.instance[lane]).indices[3 * static_cast<size_t>(t.primitive[lane])]);
     }
@@ -181,8 +181,9 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   shaded.lights = per_light ? scratch.template light_lanes<W>().data() : nullptr;
 
   // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample). Packet k + 2 is
-  // traced, and packet k + 1's vertex data prefetched, before packet k is shaded: the cache misses of the hit
-  // records (their index rows, then the vertices) are in flight while the core shades.
+  // traced, and packet k + 1's vertex data prefetched (where the meshes outgrow the caches: job.prefetch_hits), before
+  // packet k is shaded: the cache misses of the hit records (their index rows, then the vertices) are in flight while
+  // the core shades.
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
   TracedPacket<W> ring[3];
@@ -203,7 +204,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       if (below < y1) prefetch_film_rows(film, bx, std::min(bx + BW, x1), below, std::min(below + BH, y1));
     }
     if (k + 2 < packets) trace(k + 2, ring[(k + 2) % 3]);
-    if (k + 1 < packets) prefetch_vertices(scene, ring[(k + 1) % 3]);
+    if (k + 1 < packets && job.prefetch_hits) prefetch_vertices(scene, ring[(k + 1) % 3]);
     const TracedPacket<W>& t = ring[k % 3];
     const int s = t.s;
     const LaneMask<W>& active = t.active;
