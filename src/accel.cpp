@@ -330,7 +330,7 @@ void map_instances(const RayPacket<W>& packet, const LaneMask<W>& active, const 
 #if PHONGRT_AVX512_KERNELS
 // map_instances of a packet of 16 in AVX-512: one masked gather instead of a branch per lane, or, for a scene of at
 // most 16 geometries, one permute of the whole table (on this host a gather's latency delays the hit records'
-// prefetch that reads the ids next: BoxTextured, Duck and SheenCloth frames 4-5% faster; a 64-entry table by two
+// prefetch that reads the ids next: BoxTextured, Duck and SheenCloth frames 2-4% faster; a 64-entry table by two
 // permutes gained nothing on the hall's 49 geometries).
 PHONGRT_TARGET_AVX512 void map_instances_avx512(const RayPacket<16>& packet, const LaneMask<16>& active,
                                                 const std::vector<uint32_t>& instance_by_geom, uint32_t* instance) {
