@@ -94,7 +94,7 @@ struct Accel::Impl {
   RTCDevice device = nullptr;
   RTCScene top = nullptr;
   std::vector<RTCScene> prototypes;          // one per instanced mesh
-  std::vector<uint32_t> instance_by_geom;    // top-level geometry id → scene instance
+  uint32_t instance_count = 0;               // top-level geometry ids are the scene's instance indices
   std::vector<GeometryData> geometry_data;   // stable storage for filter user data
   std::string error;                         // first error the device reported
   std::mutex error_mutex;
@@ -128,9 +128,10 @@ struct Accel::Impl {
     return scene;
   }
 
-  // Creates a triangle geometry for `mesh`, with vertices transformed by `transform`, attached to `scene`.
-  unsigned attach_mesh(RTCScene scene, const Scene& source, const Mesh& mesh, const Mat4& transform,
-                       bool identity, GeometryData* data, const AccelOptions& options) {
+  // Creates a triangle geometry for `mesh`, with vertices transformed by `transform`, attached to `scene` as
+  // geometry `id`.
+  void attach_mesh(RTCScene scene, unsigned id, const Scene& source, const Mesh& mesh, const Mat4& transform,
+                   bool identity, GeometryData* data, const AccelOptions& options) {
     RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetGeometryBuildQuality(geometry, embree_quality(options.quality));
     // Indices are shared; so are positions in world space whose allocation allows Embree's 16-byte load of the
@@ -159,10 +160,9 @@ struct Accel::Impl {
       rtcSetGeometryOccludedFilterFunction(geometry, filter_hits);
     }
     rtcCommitGeometry(geometry);
-    const unsigned id = rtcAttachGeometry(scene, geometry);
+    rtcAttachGeometryByID(scene, geometry, id);
     rtcReleaseGeometry(geometry);
     check("geometry");
-    return id;
   }
 };
 
@@ -194,16 +194,19 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : impl_(std::make_
   im.geometry_data.resize(scene.instances.size() + scene.meshes.size());
   im.top = im.new_scene(options);
   std::vector<RTCScene> prototype_of(scene.meshes.size(), nullptr);
+  // Each instance is the top-level geometry whose id is its index (ids of meshes without triangles stay unused):
+  // a hit's geometry id names its instance without a table (a gather per packet).
+  if (scene.instances.size() >= RTC_INVALID_GEOMETRY_ID) throw Error("", "embree", "too many instances");
+  im.instance_count = static_cast<uint32_t>(scene.instances.size());
   for (uint32_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& instance = scene.instances[i];
     const Mesh& mesh = scene.meshes[instance.mesh];
     if (mesh.triangle_count() == 0) continue;
-    unsigned id;
     if (uses[instance.mesh] == 1) {
       GeometryData* data = &im.geometry_data[i];
       *data = {&scene, i, false, false, instance.flips_winding};
       const bool identity = instance.world_from_object == Mat4(1.0f);
-      id = im.attach_mesh(im.top, scene, mesh, instance.world_from_object, identity, data, options);
+      im.attach_mesh(im.top, i, scene, mesh, instance.world_from_object, identity, data, options);
     } else {
       RTCScene& prototype = prototype_of[instance.mesh];
       if (!prototype) {
@@ -211,7 +214,7 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : impl_(std::make_
         im.prototypes.push_back(prototype);
         GeometryData* data = &im.geometry_data[scene.instances.size() + instance.mesh];
         *data = {&scene, i, false, false, false};  // object space: the mesh's own winding
-        im.attach_mesh(prototype, scene, mesh, Mat4(1.0f), true, data, options);
+        im.attach_mesh(prototype, 0, scene, mesh, Mat4(1.0f), true, data, options);
         rtcCommitScene(prototype);
         im.check("instanced mesh build");
       }
@@ -219,12 +222,10 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : impl_(std::make_
       rtcSetGeometryInstancedScene(geometry, prototype);
       rtcSetGeometryTransform(geometry, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &instance.world_from_object[0][0]);
       rtcCommitGeometry(geometry);
-      id = rtcAttachGeometry(im.top, geometry);
+      rtcAttachGeometryByID(im.top, geometry, i);
       rtcReleaseGeometry(geometry);
       im.check("instance");
     }
-    if (id >= im.instance_by_geom.size()) im.instance_by_geom.resize(id + 1, kNoId);
-    im.instance_by_geom[id] = i;
   }
   rtcCommitScene(im.top);
   im.check("scene build");
@@ -312,43 +313,31 @@ bool Accel::occluded(const Ray& ray) const {
 uint32_t Accel::instance_of(uint32_t geom_id, uint32_t inst_id) const {
   // Inside an Embree instance, instID names the top-level geometry; otherwise geomID does.
   const uint32_t top_id = inst_id != RTC_INVALID_GEOMETRY_ID ? inst_id : geom_id;
-  return top_id < impl_->instance_by_geom.size() ? impl_->instance_by_geom[top_id] : kNoId;
+  return top_id < impl_->instance_count ? top_id : kNoId;
 }
 
 namespace {
 
 template <int W>
-void map_instances(const RayPacket<W>& packet, const LaneMask<W>& active, const std::vector<uint32_t>& instance_by_geom,
-                   uint32_t* instance) {
+void map_instances(const RayPacket<W>& packet, const LaneMask<W>& active, uint32_t instance_count, uint32_t* instance) {
   for (int lane = 0; lane < W; ++lane) {
     const uint32_t top_id = packet.inst_id[lane] != RTC_INVALID_GEOMETRY_ID ? packet.inst_id[lane] : packet.geom_id[lane];
     const bool hit = active.lanes[lane] && packet.geom_id[lane] != RTC_INVALID_GEOMETRY_ID;
-    instance[lane] = hit && top_id < instance_by_geom.size() ? instance_by_geom[top_id] : kNoId;
+    instance[lane] = hit && top_id < instance_count ? top_id : kNoId;
   }
 }
 
 #if PHONGRT_AVX512_KERNELS
-// map_instances of a packet of 16 in AVX-512: one masked gather instead of a branch per lane, or, for a scene of at
-// most 16 geometries, one permute of the whole table (on this host a gather's latency delays the hit records'
-// prefetch that reads the ids next: BoxTextured, Duck and SheenCloth frames 2-4% faster; a 64-entry table by two
-// permutes gained nothing on the hall's 49 geometries).
+// map_instances of a packet of 16 in AVX-512: selects by masks, no branch per lane.
 PHONGRT_TARGET_AVX512 void map_instances_avx512(const RayPacket<16>& packet, const LaneMask<16>& active,
-                                                const std::vector<uint32_t>& instance_by_geom, uint32_t* instance) {
+                                                uint32_t instance_count, uint32_t* instance) {
   const __m512i invalid = _mm512_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID));
   const __m512i inst = _mm512_loadu_si512(packet.inst_id), geom = _mm512_loadu_si512(packet.geom_id);
   const __m512i top = _mm512_mask_mov_epi32(inst, _mm512_cmpeq_epi32_mask(inst, invalid), geom);
   const __mmask16 on = _mm512_cmpneq_epi32_mask(_mm512_loadu_si512(active.lanes), _mm512_setzero_si512());
   const __mmask16 hit = _mm512_mask_cmpneq_epi32_mask(on, geom, invalid) &
-                        _mm512_cmplt_epu32_mask(top, _mm512_set1_epi32(static_cast<int>(instance_by_geom.size())));
-  const __m512i none = _mm512_set1_epi32(static_cast<int>(kNoId));
-  const size_t geometries = instance_by_geom.size();
-  if (geometries <= 16) {  // the whole table in one register: a permute, not a gather
-    const auto in_table = static_cast<__mmask16>((1u << geometries) - 1u);
-    const __m512i table = _mm512_maskz_loadu_epi32(in_table, instance_by_geom.data());
-    _mm512_storeu_si512(instance, _mm512_mask_permutexvar_epi32(none, hit, top, table));
-    return;
-  }
-  _mm512_storeu_si512(instance, _mm512_mask_i32gather_epi32(none, hit, top, instance_by_geom.data(), 4));
+                        _mm512_cmplt_epu32_mask(top, _mm512_set1_epi32(static_cast<int>(instance_count)));
+  _mm512_storeu_si512(instance, _mm512_mask_mov_epi32(_mm512_set1_epi32(static_cast<int>(kNoId)), hit, top));
 }
 #endif
 
@@ -356,16 +345,13 @@ PHONGRT_TARGET_AVX512 void map_instances_avx512(const RayPacket<16>& packet, con
 
 void Accel::instances_of(const RayPacket<16>& packet, const LaneMask<16>& active, uint32_t* instance) const {
 #if PHONGRT_AVX512_KERNELS
-  // (The table of a scene fits 32-bit gather offsets: geometry ids are 32-bit, and the table is far smaller.)
-  if (best_isa() == Isa::avx512 && impl_->instance_by_geom.size() < (size_t{1} << 29)) {
-    return map_instances_avx512(packet, active, impl_->instance_by_geom, instance);
-  }
+  if (best_isa() == Isa::avx512) return map_instances_avx512(packet, active, impl_->instance_count, instance);
 #endif
-  map_instances(packet, active, impl_->instance_by_geom, instance);
+  map_instances(packet, active, impl_->instance_count, instance);
 }
 
 void Accel::instances_of(const RayPacket<8>& packet, const LaneMask<8>& active, uint32_t* instance) const {
-  map_instances(packet, active, impl_->instance_by_geom, instance);
+  map_instances(packet, active, impl_->instance_count, instance);
 }
 
 double Accel::build_seconds() const { return impl_->build_seconds; }
