@@ -29,8 +29,8 @@ struct Hasher {
     static_assert(std::is_trivially_copyable_v<T>);
     bytes(&value, sizeof(T));
   }
-  template <typename T>
-  void add(const std::vector<T>& v) {
+  template <typename T, typename A>
+  void add(const std::vector<T, A>& v) {
     add(v.size());
     if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
   }

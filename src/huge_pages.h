@@ -20,8 +20,8 @@ namespace phongrt {
 // VM (a 960×540 film's 12 layers took 75-80 ms to allocate, 42 ms populated; a 100 MB buffer 130 ms, 10 ms).
 // Each step is a no-op where the kernel lacks it (THP off; MADV_POPULATE_WRITE is Linux 5.14), and harmless on
 // memory already touched.
-template <typename T>
-void reserve_on_huge_pages(std::vector<T>& v, size_t n) {
+template <typename T, typename A>
+void reserve_on_huge_pages(std::vector<T, A>& v, size_t n) {
   constexpr uintptr_t kHugePage = uintptr_t(2) << 20, kPage = uintptr_t(4) << 10;
   v.reserve(n);
   const uintptr_t start = reinterpret_cast<uintptr_t>(v.data()), end = start + n * sizeof(T);
@@ -35,15 +35,15 @@ void reserve_on_huge_pages(std::vector<T>& v, size_t n) {
 }
 
 // v.resize(n), the new storage on huge pages.
-template <typename T>
-void resize_on_huge_pages(std::vector<T>& v, size_t n) {
+template <typename T, typename A>
+void resize_on_huge_pages(std::vector<T, A>& v, size_t n) {
   reserve_on_huge_pages(v, n);
   v.resize(n);
 }
 
 // v.assign(n, value), the new storage on huge pages.
-template <typename T>
-void assign_on_huge_pages(std::vector<T>& v, size_t n, const std::type_identity_t<T>& value) {
+template <typename T, typename A>
+void assign_on_huge_pages(std::vector<T, A>& v, size_t n, const std::type_identity_t<T>& value) {
   reserve_on_huge_pages(v, n);
   v.assign(n, value);
 }

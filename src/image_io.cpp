@@ -108,7 +108,7 @@ void write_exr(const std::string& temp_path, const std::string& path, const Film
   const Imf::PixelType colour_type = options.half_float ? Imf::HALF : Imf::FLOAT;
   const int w = film.width;
   const std::vector<std::string> rgb = {"R", "G", "B"}, xyz = {"X", "Y", "Z"};
-  const auto colour_layer = [&](const std::string& name, const std::vector<Color>& buffer, size_t offset = 0) {
+  const auto colour_layer = [&](const std::string& name, const FilmLayer<Color>& buffer, size_t offset = 0) {
     if (!buffer.empty()) {
       add_float_channels(header, frame, name, rgb, &buffer[offset].x, sizeof(Color), w, colour_type);
     }

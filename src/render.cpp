@@ -113,8 +113,8 @@ Vec2 filtered_offset(const RenderOptions& options, Vec2 u) {
   return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
 }
 
-template <typename T>
-void fill_prefix(std::vector<T>& v, size_t n, T value) {
+template <typename T, typename A>
+void fill_prefix(std::vector<T, A>& v, size_t n, T value) {
   if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
 }
 
@@ -123,8 +123,8 @@ void fill_prefix(std::vector<T>& v, size_t n, T value) {
 // at once, more streams than the hardware prefetcher follows, and each would otherwise wait for its line. (A
 // block at a time spreads the requests; a whole block row's at once, over a hundred lines with every AOV, left
 // the later ones waiting.)
-template <typename T>
-void prefetch_rows(const std::vector<T>& layer, size_t layers, size_t pixels, size_t width, int x0, int x1, int ya,
+template <typename T, typename A>
+void prefetch_rows(const std::vector<T, A>& layer, size_t layers, size_t pixels, size_t width, int x0, int x1, int ya,
                    int yb) {
   if (layer.empty()) return;
   for (size_t l = 0; l < layers; ++l) {
@@ -177,8 +177,8 @@ struct BlockLayers {
   size_t light = 0;  // pixels from one light's layer to the next
 };
 
-template <typename T>
-float* floats_of(std::vector<T>& layer) {
+template <typename T, typename A>
+float* floats_of(std::vector<T, A>& layer) {
   if constexpr (std::is_same_v<T, float>) {
     return layer.empty() ? nullptr : layer.data();
   } else {
@@ -336,7 +336,7 @@ void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const in
     }
     const __m128 on = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane)));
     const auto pick = [&](const float* v, __m128 otherwise) { return select_ps(on, _mm_loadu_ps(v + lane), otherwise); };
-    const auto vec3 = [&](std::vector<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
+    const auto vec3 = [&](FilmLayer<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
       __m128 value[3], mask[3];
       interleave_vec3x4(pick(v[0], zero), pick(v[1], zero), pick(v[2], zero), value);
       interleave_vec3x4(take, take, take, mask);
@@ -348,7 +348,7 @@ void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const in
     const auto scalar = [&](float* out, __m128 value) {
       _mm_storeu_ps(out, offset ? select_ps(take, value, _mm_loadu_ps(out)) : value);
     };
-    const auto id = [&](std::vector<uint32_t>& layer, const uint32_t* v) {
+    const auto id = [&](FilmLayer<uint32_t>& layer, const uint32_t* v) {
       const __m128 ids = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + lane)));
       scalar(reinterpret_cast<float*>(&layer[p]), select_ps(on, ids, _mm_castsi128_ps(none)));
     };

@@ -76,8 +76,8 @@ struct Fnv1a {
       h *= 1099511628211ull;
     }
   }
-  template <typename T>
-  void add_vector(const std::vector<T>& v) {
+  template <typename T, typename A>
+  void add_vector(const std::vector<T, A>& v) {
     const uint64_t n = v.size();
     add(&n, sizeof n);
     if (!v.empty()) add(v.data(), v.size() * sizeof(T));

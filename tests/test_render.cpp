@@ -29,6 +29,31 @@ RenderOptions small_options(int w, int h) {
   return options;
 }
 
+// The tile kernel writes a tile's rows as whole cache lines only where each layer starts on one (16-pixel rows:
+// 256 bytes of beauty, 64 of a float layer); a film's copies keep that, as do the films render() makes.
+TEST(Film, EveryLayerStartsOnACacheLine) {
+  const auto check = [](const Film& film, const char* which) {
+    const auto aligned = [](const auto& layer) { return reinterpret_cast<uintptr_t>(layer.data()) % 64 == 0; };
+    EXPECT_TRUE(aligned(film.beauty)) << which;
+    for (const auto* layer : {&film.ambient, &film.emission, &film.normal, &film.position, &film.albedo,
+                              &film.light_diffuse, &film.light_specular}) {
+      EXPECT_TRUE(aligned(*layer)) << which;
+    }
+    for (const auto* layer : {&film.depth, &film.light_visibility}) EXPECT_TRUE(aligned(*layer)) << which;
+    for (const auto* layer : {&film.object_id, &film.primitive_id, &film.material_id, &film.light_occluder}) {
+      EXPECT_TRUE(aligned(*layer)) << which;
+    }
+  };
+  const Film made = make_film(37, 5, AovSet::all(), 2);  // odd sizes: no layer's byte count is a multiple of 64
+  check(made, "make_film");
+  const Film copy = made;
+  check(copy, "a copy");
+  RenderOptions options = small_options(19, 7);
+  options.aovs = AovSet::all();
+  const Scene scene = make_default_scene();
+  check(test::render_scene(scene, scene.cameras[0], options), "render");
+}
+
 TEST(Render, SphereLitHeadOnMatchesTheModelAtTheCentrePixel) {
   // A vertex of the icosphere faces the camera exactly; the light comes from the camera's direction.
   Scene scene;

@@ -93,7 +93,7 @@ StudyRun run(const Scene& base, const Camera& camera, StudyOptions options, bool
     if (!keep_layers) return;
     EXPECT_EQ(film.light_count, 1u);
     r.layers.push_back({f, std::vector<float>(film.light_visibility.begin(), film.light_visibility.begin() + pixels),
-                        film.position});
+                        std::vector<Vec3>(film.position.begin(), film.position.end())});
   });
   return r;
 }

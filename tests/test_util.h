@@ -70,8 +70,8 @@ inline Film render_scene(const Scene& scene, const Camera& camera, RenderOptions
 
 inline Color pixel(const Film& film, int x, int y) { return Color(film.beauty[film.index(x, y)]); }
 
-template <typename T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+template <typename T, typename A>
+bool same_bits(const std::vector<T, A>& a, const std::vector<T, A>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 

@@ -7,13 +7,34 @@
 #include "phongrt/math.h"
 #include "phongrt/scene.h"
 
+#include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <new>
 #include <string>
 #include <string_view>
 #include <vector>
 
 namespace phongrt {
+
+/// The allocator of the film's layers: storage starting on a 64-byte cache line, so that a row of a tile (16 pixels:
+/// 256 bytes of beauty, 64 of a float layer) covers whole lines instead of straddling one more, which the tile on
+/// its left writes too.
+template <typename T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  CacheLineAllocator() noexcept = default;
+  template <typename U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlignment)); }
+  void deallocate(T* p, size_t n) noexcept { ::operator delete(p, n * sizeof(T), kAlignment); }
+  friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator&) noexcept { return true; }
+};
+
+/// One layer of a film: a std::vector whose storage starts on a cache line.
+template <typename T>
+using FilmLayer = std::vector<T, CacheLineAllocator<T>>;
 
 enum class Aov : uint32_t {
   beauty,
@@ -56,14 +77,14 @@ struct Film {
   int width = 0, height = 0;
   AovSet aovs;
   size_t light_count = 0;
-  std::vector<Vec4> beauty;  ///< linear RGB; A = share of samples that hit a surface
-  std::vector<Color> ambient, emission, normal, position, albedo;
-  std::vector<float> depth;  ///< +∞ where no surface
-  std::vector<uint32_t> object_id, primitive_id, material_id;
+  FilmLayer<Vec4> beauty;  ///< linear RGB; A = share of samples that hit a surface
+  FilmLayer<Color> ambient, emission, normal, position, albedo;
+  FilmLayer<float> depth;  ///< +∞ where no surface
+  FilmLayer<uint32_t> object_id, primitive_id, material_id;
   /// Per-light layers, light-major: [light · width · height + pixel].
-  std::vector<Color> light_diffuse, light_specular;
-  std::vector<float> light_visibility;
-  std::vector<uint32_t> light_occluder;
+  FilmLayer<Color> light_diffuse, light_specular;
+  FilmLayer<float> light_visibility;
+  FilmLayer<uint32_t> light_occluder;
 
   size_t pixel_count() const { return static_cast<size_t>(width) * static_cast<size_t>(height); }
   size_t index(int x, int y) const { return static_cast<size_t>(y) * static_cast<size_t>(width) + x; }
