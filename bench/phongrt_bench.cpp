@@ -84,6 +84,7 @@ struct Row {
   double build_s = 0, ceiling_build_s = 0;
   double render_ms = 0, render_mrays = 0, primary_mrays = 0, shadow_mrays = 0;
   double ceiling_ms = 0, ceiling_mrays = 0, ratio = 0;
+  double ceiling_primary_ms = 0, primary_ms = 0;  // the camera rays alone: the ceiling's, and the render's (no shadows)
   double primary_ratio = 0;  // camera rays only (no shadows): render / ceiling
   double aov_ms = 0, aov_ratio = 0;
   double one_thread_ms = 0, speedup = 0;
@@ -201,6 +202,8 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   row.ceiling_ms = 1e3 * t_ceiling;
   row.ceiling_mrays = (ceiling_result.primary_rays + ceiling_result.shadow_rays) / t_ceiling / 1e6;
   row.ratio = row.render_mrays / row.ceiling_mrays;
+  row.ceiling_primary_ms = 1e3 * median(ceiling_primary_t);
+  row.primary_ms = 1e3 * t_primary;
   row.primary_ratio = median(ceiling_primary_t) / t_primary;  // the same camera rays: a ratio of times
   row.aov_ms = 1e3 * median(aov_t);
   row.aov_ratio = (stats.primary_rays + stats.shadow_rays) / median(aov_t) / 1e6 / row.ceiling_mrays;
@@ -241,11 +244,12 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
     out << fmt::format(
         "  {{\"scene\": \"{}\", \"triangles\": {}, \"build_s\": {:.4f}, \"bvh_mib\": {:.2f}, \"render_ms\": {:.2f}, "
         "\"render_mrays\": {:.2f}, \"primary_mrays\": {:.2f}, \"shadow_mrays\": {:.2f}, \"ceiling_mrays\": {:.2f}, "
+        "\"ceiling_ms\": {:.2f}, \"ceiling_primary_ms\": {:.2f}, \"primary_ms\": {:.2f}, "
         "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ms\": {:.2f}, \"aov_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, "
         "\"peak_mib\": {:.1f}, "
         "\"bytes_per_triangle\": {:.1f}, \"baseline_mib\": {:.1f}, \"scene_peak_mib\": {:.1f}, \"bvh_peak_mib\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
-        r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
+        r.ceiling_mrays, r.ceiling_ms, r.ceiling_primary_ms, r.primary_ms, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
         i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";

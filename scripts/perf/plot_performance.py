@@ -7,7 +7,10 @@ Needs matplotlib (Debian: python3-matplotlib). Terrain scenes form the line; oth
 import json
 import sys
 
-import matplotlib
+try:
+    import matplotlib
+except ImportError:
+    sys.exit("plot_performance.py: needs matplotlib (Debian: apt-get install python3-matplotlib)")
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
