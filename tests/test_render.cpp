@@ -321,10 +321,10 @@ TEST(Render, BakingMovesLargeArraysWithTheirValuesAndPadding) {
   EXPECT_EQ(after.indices, before.indices);
 }
 
-// instances_of maps every lane's Embree ids to the scene's instance, whatever the table's size (the AVX-512 path looks
-// scenes of up to 16 geometries up by a permute, larger ones by a gather): geometry ids differ from instance indices
-// (an empty mesh comes first and gets no geometry), two instances share a mesh (an Embree instance: inst_id is set),
-// one lane misses and one is inactive.
+// instances_of maps every lane's Embree ids to the scene's instance, for any number of geometries (the accel attaches
+// each instance's geometry by the instance's index; earlier forms looked ids up in a table, by a permute or a
+// gather): an empty mesh comes first and gets no geometry (so sequential ids would differ from instance indices), two
+// instances share a mesh (an Embree instance: inst_id is set), one lane misses and one is inactive.
 TEST(Accel, InstancesOfAPacketNameEachLanesInstanceForAnyNumberOfGeometries) {
   for (const int own : {1, 13, 14, 15, 30}) {  // with the two shared instances: 3, 15, 16, 17 and 32 geometries
     Scene scene;
