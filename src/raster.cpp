@@ -91,7 +91,7 @@ void draw_triangle(const Scene& scene, uint32_t instance, uint32_t primitive, co
   pixel_range(std::min({fy[0], fy[1], fy[2]}), std::max({fy[0], fy[1], fy[2]}), target.height, y0, y1);
   if (x0 > x1 || y0 > y1) return;
 
-  const Material& material = scene.materials[scene.meshes[scene.instances[instance].mesh].material];
+  const Material& material = scene.materials[mesh_of(scene, instance).material];
   const bool alpha_test = material.alpha_mode == AlphaMode::mask;
   // Screen-space barycentrics from the unsnapped positions (the same point the pixel's ray hits).
   const float inv_area = 1.0f / ((sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0]));

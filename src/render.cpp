@@ -558,7 +558,7 @@ void render_hits(const Scene& scene, const Accel* accel, const Camera& camera, c
   }
   for (const PrimaryHit& h : hits.hits) {
     if (h.instance != kNoId && (h.instance >= scene.instances.size() ||
-                                h.primitive >= scene.meshes[scene.instances[h.instance].mesh].triangle_count())) {
+                                h.primitive >= mesh_of(scene, h.instance).triangle_count())) {
       throw Error("", "render", "a primary hit names a triangle the scene does not have");
     }
   }

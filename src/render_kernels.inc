@@ -20,8 +20,6 @@ struct TracedPacket {
   Vec3 ray_direction[W];
 };
 
-const Mesh& mesh_of(const Scene& scene, uint32_t instance) { return scene.meshes[scene.instances[instance].mesh]; }
-
 // The pixel-sample patterns of the block at (bx, by): a block's packets, one per pixel sample, are traced one after
 // another and share their pixels' keys. The points of up to kAhead samples are drawn at once: each point is a chain
 // of dependent integer operations, and several chains side by side keep the core busy where one would leave it

@@ -587,7 +587,7 @@ void cache_shading(Scene& scene, const Accel& accel, const PrimaryRays& rays, co
   const auto material_of = [&](size_t c) {
     const CachedSample& cs = cache.samples[c];
     const PrimaryHit& hit = hits.hits[static_cast<size_t>(cs.pixel) * hits.spp + cs.sample];
-    return scene.meshes[scene.instances[hit.instance].mesh].material;  // as make_surface_points has it
+    return mesh_of(scene, hit.instance).material;  // as make_surface_points has it
   };
   cache.covered.resize(hits.hits.size());
   for (size_t i = 0; i < hits.hits.size(); ++i) cache.covered[i] = hits.hits[i].instance != kNoId ? 1 : 0;

@@ -95,13 +95,13 @@ struct GatheredLanes {
   // the core to run ahead to the next lanes' loads: on the 1M-triangle terrain, the index and first position
   // loads stalled for two fifths of this function's time.)
   uint32_t triangle[kMaxLanes][3];
-  const auto lane_mesh = [&](int i) -> const Mesh& { return scene.meshes[scene.instances[instance_index[i]].mesh]; };
   for (int i = 0; i < lanes; ++i) {
-    if (active[i]) __builtin_prefetch(&lane_mesh(i).indices[3 * static_cast<size_t>(primitive[i])]);
+    if (!active[i]) continue;
+    __builtin_prefetch(&mesh_of(scene, instance_index[i]).indices[3 * static_cast<size_t>(primitive[i])]);
   }
   for (int i = 0; i < lanes; ++i) {
     if (!active[i]) continue;
-    const Mesh& m = lane_mesh(i);
+    const Mesh& m = mesh_of(scene, instance_index[i]);
     triangle_vertices(m, primitive[i], triangle[i]);
     for (const uint32_t v : triangle[i]) {
       __builtin_prefetch(&m.positions[v]);

@@ -65,6 +65,11 @@ struct Scene {
   std::vector<std::string> warnings; ///< what the loader noticed and worked around
 };
 
+/// The mesh that instance `instance` places.
+inline const Mesh& mesh_of(const Scene& scene, uint32_t instance) {
+  return scene.meshes[scene.instances[instance].mesh];
+}
+
 /// Triangles in the world, counting every instance.
 size_t triangle_count(const Scene& scene);
 
