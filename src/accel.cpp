@@ -196,7 +196,10 @@ Accel::Accel(const Scene& scene, const AccelOptions& options) : impl_(std::make_
   std::vector<RTCScene> prototype_of(scene.meshes.size(), nullptr);
   // Each instance is the top-level geometry whose id is its index (ids of meshes without triangles stay unused):
   // a hit's geometry id names its instance without a table (a gather per packet).
-  if (scene.instances.size() >= RTC_INVALID_GEOMETRY_ID) throw Error("", "embree", "too many instances");
+  if (scene.instances.size() >= RTC_INVALID_GEOMETRY_ID) {
+    const std::string count = std::to_string(scene.instances.size());
+    throw Error("", "embree", count + " instances: more than Embree's geometry ids can name");
+  }
   im.instance_count = static_cast<uint32_t>(scene.instances.size());
   for (uint32_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& instance = scene.instances[i];
