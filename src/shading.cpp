@@ -5,6 +5,7 @@
 #include "isa_target.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cstring>
 #include <limits>

@@ -17,37 +17,55 @@ void prepare_evaluations(int lanes, const int32_t* active, const SurfaceLanes& s
   const float largest = std::numeric_limits<float>::max();
   const Vec3 eye = viewer.eye, away = -viewer.forward;  // away: the orthographic view, and to_viewer's fallback
   const bool orthographic = viewer.orthographic;
+  const bool flat = mode == ShadingMode::flat, gouraud = mode == ShadingMode::gouraud;
+  // The mode's choices are made here, outside the lane loops: gcc turns a loop-invariant bool inside a select into a
+  // 16-lane mask built bit by bit, some 45 scalar instructions a bool and a packet.
+  float centroid[3][kMaxLanes];  // flat shading's point
+  if (flat) {
+    #pragma omp simd
+    for (int lane = 0; lane < lanes; ++lane) {
+      for (int c = 0; c < 3; ++c) {
+        centroid[c][lane] =
+            (sp.vertex_position[0][c][lane] + sp.vertex_position[1][c][lane] + sp.vertex_position[2][c][lane]) / 3.0f;
+      }
+    }
+  }
+  static constexpr std::array<float, kMaxLanes> kOnes = [] {
+    std::array<float, kMaxLanes> ones{};
+    ones.fill(1.0f);
+    return ones;
+  }();
   for (int e = 0; e < ev.points; ++e) {
     ReflectionLanes& in = ev.in[e];
-    // Where the mode evaluates, as arrays: flat shading's centroid is formed per lane below.
-    const float (*point)[kMaxLanes] = mode == ShadingMode::gouraud ? sp.vertex_position[e] : sp.position;
-    const float (*normal)[kMaxLanes] = mode == ShadingMode::gouraud ? sp.vertex_normal[e]
-                                       : mode == ShadingMode::flat  ? sp.geometric_normal
-                                                                    : sp.shading_normal;
-    const bool flat = mode == ShadingMode::flat, gouraud = mode == ShadingMode::gouraud;
-    const float* blend = sp.barycentric[e];
+    // Where the mode evaluates, with which normal, and the weight of its term (gouraud blends its vertices').
+    const float (*point)[kMaxLanes] = gouraud ? sp.vertex_position[e] : flat ? centroid : sp.position;
+    const float (*normal)[kMaxLanes] = gouraud ? sp.vertex_normal[e] : flat ? sp.geometric_normal : sp.shading_normal;
+    const float* blend = gouraud ? sp.barycentric[e] : kOnes.data();
     #pragma omp simd
     for (int lane = 0; lane < lanes; ++lane) {
       const bool on = active[lane] != 0;
       float p[3], n[3], d[3];
       for (int c = 0; c < 3; ++c) {
-        const float centroid =
-            (sp.vertex_position[0][c][lane] + sp.vertex_position[1][c][lane] + sp.vertex_position[2][c][lane]) / 3.0f;
-        p[c] = on ? (flat ? centroid : point[c][lane]) : 0.0f;
+        p[c] = on ? point[c][lane] : 0.0f;
         n[c] = on ? normal[c][lane] : 0.0f;
         d[c] = eye[c] - p[c];
       }
-      // Gouraud: the unshadowed model at each vertex (its position, normal and view direction), blended.
-      ev.weight[e][lane] = on ? (gouraud ? blend[lane] : 1.0f) : 0.0f;
-      // Viewer::to_viewer: safe_normalize(eye − p, away), or away for an orthographic camera.
+      ev.weight[e][lane] = on ? blend[lane] : 0.0f;
+      // Viewer::to_viewer: safe_normalize(eye − p, away) (an orthographic camera's is set below).
       const float len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];  // glm::dot
-      const bool usable = (len2 > 1e-30f) & (len2 <= largest) & !orthographic;
+      const bool usable = (len2 > 1e-30f) & (len2 <= largest);
       const float scale = 1.0f / std::sqrt(len2);
       for (int c = 0; c < 3; ++c) {
         ev.position[e][c][lane] = p[c];
         in.normal[c][lane] = n[c];
         in.to_viewer[c][lane] = on ? (usable ? d[c] * scale : away[c]) : 0.0f;
         in.to_light[c][lane] = 0.0f;
+      }
+    }
+    if (orthographic) {  // Viewer::to_viewer: the view is `away` from every point
+      #pragma omp simd
+      for (int lane = 0; lane < lanes; ++lane) {
+        for (int c = 0; c < 3; ++c) in.to_viewer[c][lane] = active[lane] != 0 ? away[c] : 0.0f;
       }
     }
     // The material terms; inactive lanes get zeros (a material of no reflectance, Blinn's lobe).
@@ -438,7 +456,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
             const bool dark = (c.diffuse[0][lane] <= 0.0f) & (c.diffuse[1][lane] <= 0.0f) & (c.diffuse[2][lane] <= 0.0f) &
                               (c.specular[0][lane] <= 0.0f) & (c.specular[1][lane] <= 0.0f) &
                               (c.specular[2][lane] <= 0.0f);  // is_zero of both
-            const bool cast = (c.facing[lane] != 0) & (!dark | context.trace_every_light);
+            const bool cast = (c.facing[lane] != 0) & !dark;
             const float gx = surface.geometric_normal[0][lane], gy = surface.geometric_normal[1][lane],
                         gz = surface.geometric_normal[2][lane];
             const float lx = c.at_hit.to_light[0][lane], ly = c.at_hit.to_light[1][lane], lz = c.at_hit.to_light[2][lane];
@@ -462,6 +480,15 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
             traced.lanes[lane] = cast ? -1 : 0;
             count += cast ? 1u : 0u;
           }
+          if (context.trace_every_light) {  // the AOVs want visibility where the light gives nothing too
+            count = 0;
+            #pragma omp simd reduction(+:count)
+            for (int lane = 0; lane < W; ++lane) {
+              const bool cast = c.facing[lane] != 0;
+              traced.lanes[lane] = cast ? -1 : 0;
+              count += cast ? 1u : 0u;
+            }
+          }
           shadow_rays += count;
           if (count > 0) {
             if (context.find_occluders) {
@@ -472,11 +499,18 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           }
         }
         // Facing away: the surface itself blocks the light. Traced: the ray decides.
+        int32_t blocked[W] = {};
+        if (trace && context.find_occluders) {
+          #pragma omp simd
+          for (int lane = 0; lane < W; ++lane) blocked[lane] = ((traced.lanes[lane] != 0) & rays.hit(lane)) ? -1 : 0;
+        } else if (trace) {
+          #pragma omp simd
+          for (int lane = 0; lane < W; ++lane) blocked[lane] = ((traced.lanes[lane] != 0) & rays.occluded(lane)) ? -1 : 0;
+        }
         #pragma omp simd
         for (int lane = 0; lane < W; ++lane) {
           const bool facing = c.facing[lane] != 0;
-          const bool blocked = trace && traced.lanes[lane] && (context.find_occluders ? rays.hit(lane) : rays.occluded(lane));
-          const bool visible = facing & !blocked;
+          const bool visible = facing & (blocked[lane] == 0);
           for (int k = 0; k < 3; ++k) {
             r.diffuse[k][lane] += visible ? c.diffuse[k][lane] : 0.0f;
             r.specular[k][lane] += visible ? c.specular[k][lane] : 0.0f;

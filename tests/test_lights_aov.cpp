@@ -112,6 +112,9 @@ TEST(LightsAov, OccluderNamesTheNearestBlockingObject) {
                          (std::abs(at.x + 2) > 0.35f || std::abs(at.z) > 0.35f);
     const bool under_b = std::abs(at.x - 2) < 0.45f && std::abs(at.z) < 0.45f;
     const bool clear = std::abs(at.x + 2) > 0.55f && std::abs(at.x - 2) > 0.55f;
+    if (under_a || under_b || under_c) {
+      EXPECT_EQ(film.light_visibility[p], 0.0f);  // the nearest-hit query blocks
+    }
     if (under_c) {
       EXPECT_EQ(occluder, 3u);  // C (object 3) is nearer to the ground than A
       ++seen_c;
@@ -131,6 +134,32 @@ TEST(LightsAov, OccluderNamesTheNearestBlockingObject) {
   EXPECT_GT(seen_b, 50);
   EXPECT_GT(seen_c, 20);
   EXPECT_GT(seen_none, 1000);
+}
+
+TEST(LightsAov, VisibilityIsTracedWhereTheLightGivesNothing) {
+  // A black ground reflects none of the light, so the beauty needs no shadow rays from it; the visibility layer
+  // still needs them: 0 under the boxes, 1 beside them.
+  Scene scene = two_occluders();
+  scene.materials[0] = test::plain_material(Color(0.0f), Color(0.0f));
+  const Camera camera = test::ortho_camera(Vec3(0, 0.5f, 0), Vec3(0, -1, 0), Vec3(0, 0, -1), 4, 2);
+  RenderOptions options;
+  options.width = 160;
+  options.height = 80;
+  options.aovs.add(Aov::light_visibility).add(Aov::position);
+  const Film film = test::render_scene(scene, camera, options);
+  int shadowed = 0, lit = 0;
+  for (size_t p = 0; p < film.pixel_count(); ++p) {
+    const Vec3 at = film.position[p];
+    if (std::abs(at.x - 2) < 0.45f && std::abs(at.z) < 0.45f) {  // under B
+      EXPECT_EQ(film.light_visibility[p], 0.0f);
+      ++shadowed;
+    } else if (std::abs(at.x + 2) > 0.55f && std::abs(at.x - 2) > 0.55f) {
+      EXPECT_EQ(film.light_visibility[p], 1.0f);
+      ++lit;
+    }
+  }
+  EXPECT_GT(shadowed, 50);
+  EXPECT_GT(lit, 1000);
 }
 
 TEST(LightsAov, BeautyIsTheSumOfItsParts) {

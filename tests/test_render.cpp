@@ -121,6 +121,28 @@ TEST(Render, PlaneUnderAnOccluderShowsAmbientInShadowAndLambertInLight) {
   EXPECT_GT(in_light, 5000);
 }
 
+TEST(Render, AnOrthographicViewSeesOneSpecularValueAcrossAPlaneUnderTheSun) {
+  // Every view ray of an orthographic camera runs along its forward axis, so V = +y at every point of the ground;
+  // with a directional light L is the same everywhere too, and Blinn-Phong's N·H = cos 22.5° (L at 45° from N, H
+  // halfway to V) at every pixel. Viewed from the eye instead (a perspective's V), the image's corners would be
+  // 2.5 m off the axis under an eye 10 m up, and their (N·H)^32 would differ by more than a third.
+  Scene scene;
+  scene.ambient = Color(0.0f);
+  scene.materials.push_back(test::plain_material(Color(0.0f), Color(1.0f), 32));
+  add_mesh_object(scene, make_plane(20, 20, 4), Mat4(1.0f), "ground");
+  scene.lights.push_back(test::directional_light(Vec3(1, -1, 0)));
+  const Camera camera = test::ortho_camera(Vec3(0, 10, 0), Vec3(0, -1, 0), Vec3(0, 0, -1), 2.5f, 2.5f);
+  const RenderOptions options = small_options(48, 48);
+  const Film film = test::render_scene(scene, camera, options);
+  const float expected = std::pow(std::cos(glm::radians(22.5f)), 32.0f);
+  for (int y = 0; y < options.height; ++y) {
+    for (int x = 0; x < options.width; ++x) {
+      const Color got = pixel(film, x, y);
+      for (int c = 0; c < 3; ++c) ASSERT_NEAR(got[c], expected, 1e-4f * expected) << "pixel " << x << "," << y;
+    }
+  }
+}
+
 TEST(Render, PhongDrawsTheHighlightInsideACoarseTriangleThatGouraudLoses) {
   // An 80-triangle icosphere, posed so the point mirroring the light into the eye is a face centre.
   Scene scene;
