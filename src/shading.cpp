@@ -3,6 +3,7 @@
 
 #include "phongrt/sampling.h"
 #include "isa_target.h"
+#include "reflection_lanes.h"
 
 #include <algorithm>
 #include <array>

@@ -97,8 +97,19 @@ void light_point(int e, int points, LobeNormalization normalization, const Light
   for (int k = 0; k < 3; ++k) {
     for (int lane = 0; lane < lanes; ++lane) in.to_light[k][lane] = sample.to_light[k][lane];
   }
+  // The models inlined for a packet of `lanes`: loops of a known length, and no call through the clones' resolver.
   ReflectionLanesResult result;
-  reflect_light_lanes(lanes, normalization, in, result);
+  switch (normalization) {
+    case LobeNormalization::classic:
+      reflection_detail::reflect_lanes<LobeNormalization::classic>(lanes, in, result);
+      break;
+    case LobeNormalization::normalized:
+      reflection_detail::reflect_lanes<LobeNormalization::normalized>(lanes, in, result);
+      break;
+    case LobeNormalization::three:
+      reflection_detail::reflect_lanes<LobeNormalization::three>(lanes, in, result);
+      break;
+  }
   for (int k = 0; k < 3; ++k) {
     for (int lane = 0; lane < lanes; ++lane) {
       const float d = result.diffuse[k][lane] * sample.radiance[k][lane];
