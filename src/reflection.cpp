@@ -1,4 +1,5 @@
-// reflection.cpp — Phong (1975) and Blinn-Phong (1977) lobes, classic and normalised.
+// reflection.cpp — the reflection models' public entry points (reflect_light, reflect_light_lanes, lobe_power,
+// schlick_fresnel): Phong (1975) and Blinn-Phong (1977) lobes, classic and normalised, from reflection_lanes.h.
 #include "phongrt/reflection.h"
 
 #include "reflection_lanes.h"
