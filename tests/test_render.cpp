@@ -125,7 +125,7 @@ TEST(Render, AnOrthographicViewSeesOneSpecularValueAcrossAPlaneUnderTheSun) {
   // Every view ray of an orthographic camera runs along its forward axis, so V = +y at every point of the ground;
   // with a directional light L is the same everywhere too, and Blinn-Phong's N·H = cos 22.5° (L at 45° from N, H
   // halfway to V) at every pixel. Viewed from the eye instead (a perspective's V), the image's corners would be
-  // 2.5 m off the axis under an eye 10 m up, and their (N·H)^32 would differ by more than a third.
+  // 2.5 m off the axis under an eye 10 m up, and their (N·H)^32 would be 0.11 to 2.6 times this value.
   Scene scene;
   scene.ambient = Color(0.0f);
   scene.materials.push_back(test::plain_material(Color(0.0f), Color(1.0f), 32));
