@@ -58,8 +58,8 @@ inline bool uses_phong_lobe(ReflectionModel model, LobeNormalization normalizati
   return model == ReflectionModel::phong && normalization != LobeNormalization::three;
 }
 
-/// reflect_light for lanes [0, lanes) of `in` (lanes ≤ kMaxLanes), all with `normalization`: the one
-/// implementation of the models.
+/// reflect_light for lanes [0, lanes) of `in` (lanes ≤ kMaxLanes), all with `normalization`. The models have one
+/// implementation, these lane loops; the renderer's shading kernels inline the same loops for a whole packet.
 void reflect_light_lanes(int lanes, LobeNormalization normalization, const ReflectionLanes& in,
                          ReflectionLanesResult& out);
 
