@@ -48,10 +48,12 @@ void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
 }
 
 // The camera samples s of the block at (bx, by) (lanes outside [.., x1) × [.., y1) inactive), traced (or their hits
-// given) into `t`, their index rows prefetched. The camera rays are generate_ray's operations, lane-parallel.
+// given) into `t`, their index rows prefetched. The camera rays are generate_ray's operations, lane-parallel. Not
+// inlined: render_tile calls it from one place, and inlined there it made the Duck's frames 3–6% slower.
 template <int W>
-void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1, RayPacket<W>& __restrict packet,
-                  TracedPacket<W>& __restrict t, uint64_t& primary_rays, BlockPatterns& patterns) {
+[[gnu::noinline]] void trace_packet(const Job& job, int bx, int by, int s, int x1, int y1,
+                                    RayPacket<W>& __restrict packet, TracedPacket<W>& __restrict t,
+                                    uint64_t& primary_rays, BlockPatterns& patterns) {
   constexpr int BW = 4;
   const RenderOptions& options = job.options;
   const CameraRays& cam = job.camera;
@@ -178,13 +180,15 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   ShadedBatch<W> shaded{};  // (lanes that hit nothing are read by the block sums, then discarded)
   shaded.lights = per_light ? scratch.template light_lanes<W>().data() : nullptr;
 
-  // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample). Packet k + 2 is
-  // traced, and packet k + 1's vertex data prefetched (where the meshes outgrow the caches: job.prefetch_hits), before
-  // packet k is shaded: the cache misses of the hit records (their index rows, then the vertices) are in flight while
-  // the core shades.
+  // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample), go in groups of
+  // kGroup: a group's packets are traced one after another (Embree's calls back to back), then shaded one by one.
+  // Packet k + 1's vertex data is prefetched (where the meshes outgrow the caches: job.prefetch_hits) before packet k
+  // is shaded, its index rows when it was traced: the cache misses of the hit records are in flight while the core
+  // shades.
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
-  TracedPacket<W> ring[3];
+  constexpr int kGroup = 16;  // a 16-pixel tile's packets of 16 at one sample
+  TracedPacket<W> group[kGroup];
   BlockPatterns patterns;  // of the block traced last
 
   const auto trace = [&](int k, TracedPacket<W>& t) {
@@ -193,17 +197,18 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
                  scratch.primary_rays, patterns);
   };
 
-  if (packets > 0) trace(0, ring[0]);
-  if (packets > 1) trace(1, ring[1]);
   if (!job.record) prefetch_film_rows(film, x0, x1, y0, std::min(y0 + BH, y1));
   for (int k = 0; k < packets; ++k) {
+    const int g = k % kGroup;  // packet k in its group
+    if (g == 0) {
+      for (int j = k; j < std::min(k + kGroup, packets); ++j) trace(j, group[j - k]);
+    }
     if (!job.record && k % spp == 0) {  // the film lines of the block below, a block row ahead
       const int block = k / spp, below = y0 + (block / blocks_x + 1) * BH, bx = x0 + (block % blocks_x) * BW;
       if (below < y1) prefetch_film_rows(film, bx, std::min(bx + BW, x1), below, std::min(below + BH, y1));
     }
-    if (k + 2 < packets) trace(k + 2, ring[(k + 2) % 3]);
-    if (k + 1 < packets && job.prefetch_hits) prefetch_vertices(scene, ring[(k + 1) % 3]);
-    const TracedPacket<W>& t = ring[k % 3];
+    if (g + 1 < kGroup && k + 1 < packets && job.prefetch_hits) prefetch_vertices(scene, group[g + 1]);
+    const TracedPacket<W>& t = group[g];
     const int s = t.s;
     const LaneMask<W>& active = t.active;
     const Vec2* offset = t.offset;
