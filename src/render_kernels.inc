@@ -187,7 +187,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   // shades.
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
-  constexpr int kGroup = 16;  // a 16-pixel tile's packets of 16 at one sample
+  constexpr int kGroup = 16;  // a 16×16 tile at one sample, in packets of 16 lanes
   TracedPacket<W> group[kGroup];
   BlockPatterns patterns;  // of the block traced last
 
