@@ -45,6 +45,7 @@ add_library(phongrt_lib STATIC
   src/legend.cpp
   src/light.cpp
   src/material.cpp
+  src/png_read.cpp
   src/profile.cpp
   src/raster.cpp
   src/reflection.cpp
@@ -78,7 +79,7 @@ target_compile_options(phongrt_lib PRIVATE -fno-math-errno -fno-trapping-math -f
 target_link_libraries(phongrt_lib
   PUBLIC glm::glm
   PRIVATE phongrt_warnings embree TBB::tbb PkgConfig::OpenImageIO PkgConfig::OpenEXR
-          TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json fmt::fmt)
+          TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json fmt::fmt PNG::PNG)
 
 # The command-line program: argument parsing only.
 add_executable(phongrt

@@ -8,6 +8,7 @@ find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(fmt REQUIRED CONFIG)
 find_package(Threads REQUIRED)
+find_package(PNG 1.6 REQUIRED)  # libpng decodes PNG textures (src/png_read.cpp)
 
 # Debian 12's OpenImageIOConfig.cmake names a missing /usr/include/opencv4 and uninstalled tool binaries,
 # so it fails at generate time; its pkg-config file is correct. OpenEXR's config drags in a broken PyImath

@@ -12,6 +12,7 @@ add_executable(phongrt_tests
   test_light.cpp
   test_material.cpp
   test_lights_aov.cpp
+  test_png_read.cpp
   test_reflection.cpp
   test_raster.cpp
   test_render.cpp
@@ -30,7 +31,7 @@ add_executable(phongrt_tests
 target_include_directories(phongrt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # OpenImageIO: test_legend measures the legend's text with OpenImageIO's own text_size.
 target_link_libraries(phongrt_tests PRIVATE phongrt_lib phongrt_warnings GTest::gtest_main nlohmann_json::nlohmann_json
-                                            PkgConfig::OpenImageIO)
+                                            PkgConfig::OpenImageIO PNG::PNG)
 target_compile_definitions(phongrt_tests PRIVATE
   PHONGRT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PHONGRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
