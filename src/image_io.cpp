@@ -3,6 +3,7 @@
 
 #include "phongrt/error.h"
 #include "phongrt/version.h"
+#include "png_read.h"
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -206,6 +207,20 @@ void write_image(const std::string& path, const Film& film, const OutputOptions&
 }
 
 Image read_image(const std::string& path) {
+  const auto check_size = [&](int64_t width, int64_t height, int64_t channels) {
+    if (width * height * channels > (int64_t(1) << 30)) {
+      throw Error(path, "", "image is too large (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+    }
+  };
+  // A PNG's samples come from libpng first (png_read.h: a corrupt file is one line, without libpng's own print),
+  // then its metadata from OpenImageIO, which only reads the header of a file known to decode.
+  png_read::Samples png;
+  if (png_read::is_png_file(path)) {
+    const png_read::Input input{{}, path, path};
+    const png_read::Header header = png_read::read_header(input);
+    check_size(header.width, header.height, header.channels);
+    png = png_read::read_samples(input);
+  }
   // Pixels as stored: OpenImageIO would otherwise premultiply the colour of straight-alpha files (PNG) by alpha.
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
@@ -215,8 +230,9 @@ Image read_image(const std::string& path) {
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {
     throw Error(path, "", "unsupported image layout");
   }
-  if (int64_t(spec.width) * spec.height * spec.nchannels > (int64_t(1) << 30)) {
-    throw Error(path, "", "image is too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")");
+  check_size(spec.width, spec.height, spec.nchannels);
+  if (!png.bytes.empty() && (png.width != spec.width || png.height != spec.height || png.channels != spec.nchannels)) {
+    throw Error(path, "", "unsupported image layout (libpng and OpenImageIO disagree on it)");
   }
   Image image;
   image.width = spec.width;
@@ -226,6 +242,11 @@ Image read_image(const std::string& path) {
   const std::string colour_space = spec.get_string_attribute("oiio:ColorSpace");
   image.srgb_encoded = colour_space == "sRGB" || (colour_space.empty() && !spec.format.is_floating_point());
   image.pixels.resize(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
+  if (!png.bytes.empty()) {  // OpenImageIO's own conversion: the values its reader gives
+    OIIO::convert_pixel_values(png.sixteen_bit ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8, png.bytes.data(),
+                               OIIO::TypeDesc::FLOAT, image.pixels.data(), static_cast<int>(image.pixels.size()));
+    return image;
+  }
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data())) {
     throw Error(path, "", "cannot decode image: " + in->geterror());
   }

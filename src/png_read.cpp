@@ -127,6 +127,16 @@ struct Reader {
 
 bool is_png(std::span<const uint8_t> bytes) { return bytes.size() >= 8 && png_sig_cmp(bytes.data(), 0, 8) == 0; }
 
+bool is_png_file(const std::string& path) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (!file) return false;
+  uint8_t magic[4] = {};
+  const bool png = std::fread(magic, 1, sizeof magic, file) == sizeof magic && magic[0] == 0x89 && magic[1] == 'P' &&
+                   magic[2] == 'N' && magic[3] == 'G';
+  std::fclose(file);
+  return png;
+}
+
 Header read_header(const Input& input) { return Reader(input).header; }
 
 Samples read_samples(const Input& input) {

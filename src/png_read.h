@@ -13,6 +13,10 @@ namespace phongrt::png_read {
 /// True when `bytes` start with PNG's signature.
 bool is_png(std::span<const uint8_t> bytes);
 
+/// True when the file at `path` starts with PNG's magic number, "\x89PNG" (false when it cannot be read). A file
+/// whose signature is broken past those four bytes is a PNG that read_header rejects.
+bool is_png_file(const std::string& path);
+
 /// A PNG's samples as OpenImageIO's reader gives them: palette expanded to RGB, transparency (tRNS) to an alpha
 /// channel, 1-, 2- and 4-bit grey to 8 bits, interlacing undone; 8 or 16 bits a sample (native byte order), rows top
 /// to bottom, channels interleaved (grey, grey+alpha, RGB or RGBA). No gamma or colour transform.

@@ -8,7 +8,6 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
-#include <fstream>
 #include <memory>
 
 namespace phongrt {
@@ -106,17 +105,10 @@ Texture decode_png(const png_read::Input& input, bool srgb) {
   return make_texture(input.label, samples.width, samples.height, samples.channels, -1, raw, srgb);
 }
 
-// Whether the file at `path` starts with PNG's magic number (false when it cannot be read: OpenImageIO reports that).
-bool png_file(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  uint8_t magic[4] = {};
-  return file.read(reinterpret_cast<char*>(magic), sizeof magic) && is_png_name(name_for_bytes(magic));
-}
-
 }  // namespace
 
 Texture load_texture(const std::string& path, bool srgb) {
-  if (png_file(path)) return decode_png({{}, path, path}, srgb);
+  if (png_read::is_png_file(path)) return decode_png({{}, path, path}, srgb);
   auto in = open_input(path, path, nullptr);
   return read_texels(*in, path, srgb);
 }
@@ -131,7 +123,7 @@ Texture decode_texture(std::span<const uint8_t> bytes, const std::string& name, 
 }
 
 TextureSize probe_texture(const std::string& path) {
-  if (png_file(path)) return probe_png({{}, path, path});
+  if (png_read::is_png_file(path)) return probe_png({{}, path, path});
   auto in = open_input(path, path, nullptr);
   return {in->spec().width, in->spec().height, in->spec().nchannels};
 }

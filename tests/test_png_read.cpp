@@ -1,6 +1,7 @@
-// PNG textures decoded by libpng (src/png_read.cpp): the values OpenImageIO's reader gives, for every layout PNG
-// has, and errors that print nothing to stderr besides phongrt's own line.
+// PNG textures and compared images decoded by libpng (src/png_read.cpp): the values OpenImageIO's reader gives, for
+// every layout PNG has, and errors that print nothing to stderr besides phongrt's own line.
 #include "phongrt/error.h"
+#include "phongrt/image_io.h"
 #include "phongrt/texture_io.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -222,6 +223,46 @@ TEST(PngTexture, CorruptAndDubiousFilesPrintNothingToStderr) {
   testing::internal::CaptureStderr();
   try {
     load_texture(path.string(), true);
+    ADD_FAILURE() << "decoded";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), path.string());
+    EXPECT_EQ(e.message().rfind("cannot decode PNG: ", 0), 0u) << e.what();
+  }
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  fs::remove(path);
+}
+
+TEST(PngImage, ReadImageGivesOpenImageIosPixelsAndCorruptFilesOneLine) {
+  // read_image (phongrt compare's reader): libpng's samples, OpenImageIO's metadata and conversion.
+  namespace fs = std::filesystem;
+  const fs::path path = fs::temp_directory_path() / ("phongrt_read_" + std::to_string(::getpid()) + ".png");
+  const auto write = [&](const std::vector<uint8_t>& bytes) {
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                static_cast<std::streamsize>(bytes.size()));
+  };
+  for (const Layout& layout : std::vector<Layout>{{"RGBA 8-bit", PNG_COLOR_TYPE_RGB_ALPHA, 8},
+                                                  {"grey 16-bit", PNG_COLOR_TYPE_GRAY, 16},
+                                                  {"grey+alpha 8-bit", PNG_COLOR_TYPE_GRAY_ALPHA, 8},
+                                                  {"palette 4-bit, tRNS", PNG_COLOR_TYPE_PALETTE, 4, false, true}}) {
+    SCOPED_TRACE(layout.name);
+    const std::vector<uint8_t> bytes = encode(layout);
+    write(bytes);
+    int channels = 0;
+    const std::vector<float> expected = read_with_openimageio(bytes, channels);
+    const Image image = read_image(path.string());
+    EXPECT_EQ(image.width, 7);
+    EXPECT_EQ(image.height, 5);
+    EXPECT_EQ(image.channels, channels);
+    EXPECT_EQ(image.channel_names.size(), static_cast<size_t>(channels));
+    EXPECT_TRUE(image.srgb_encoded);
+    EXPECT_EQ(image.pixels, expected);
+  }
+  std::vector<uint8_t> corrupt = encode({"RGB 8-bit", PNG_COLOR_TYPE_RGB, 8});
+  corrupt[corrupt.size() - 20] ^= 0x5a;  // inside IDAT
+  write(corrupt);
+  testing::internal::CaptureStderr();
+  try {
+    read_image(path.string());
     ADD_FAILURE() << "decoded";
   } catch (const Error& e) {
     EXPECT_EQ(e.file(), path.string());
