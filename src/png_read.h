@@ -1,6 +1,7 @@
 // png_read.h — PNG decoding by libpng with its errors and warnings kept from stderr (private to the library).
-// OpenImageIO's PNG reader lets libpng's default handlers print "libpng error: …" before its own error; textures
-// are decoded here instead, so that a corrupt one gives exactly one line: phongrt's.
+// OpenImageIO's PNG reader lets libpng's default error handler print "libpng error: …" before its own error; PNG
+// textures (texture_io) and the images read_image reads (image_io) are decoded here instead, so that a corrupt one
+// gives exactly one line: phongrt's.
 #pragma once
 
 #include <cstdint>
