@@ -178,6 +178,22 @@ std::vector<uint8_t> with_chunk_after_header(const std::vector<uint8_t>& bytes, 
   return out;
 }
 
+// Runs `read`, which must throw, with stderr captured: its Error names `file`, says "cannot decode PNG: …" on one
+// line, and nothing else reaches stderr.
+template <class Read>
+void expect_one_line_png_error(Read read, const std::string& file) {
+  testing::internal::CaptureStderr();
+  try {
+    read();
+    ADD_FAILURE() << "decoded";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), file);
+    EXPECT_EQ(e.message().rfind("cannot decode PNG: ", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(PngTexture, CorruptAndDubiousFilesPrintNothingToStderr) {
   const std::vector<uint8_t> good = encode({"RGBA 8-bit", PNG_COLOR_TYPE_RGB_ALPHA, 8});
   std::vector<uint8_t> bad_data = good;
@@ -187,20 +203,11 @@ TEST(PngTexture, CorruptAndDubiousFilesPrintNothingToStderr) {
   bad_header[16] = 0xff;  // the width's top byte: IHDR's CRC fails, and the width would be absurd
   std::vector<uint8_t> bad_signature = good;
   bad_signature[5] ^= 0xff;  // "\x89PNG" kept, the rest of the signature broken
-  for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::vector<uint8_t>>>{
+  for (const auto& input : std::vector<std::pair<std::string, std::vector<uint8_t>>>{
            {"corrupt data", bad_data}, {"truncated", truncated}, {"corrupt header", bad_header},
            {"bad signature", bad_signature}}) {
-    SCOPED_TRACE(name);
-    testing::internal::CaptureStderr();
-    try {
-      decode_texture(bytes, "tex.png", true);
-      ADD_FAILURE() << "decoded";
-    } catch (const Error& e) {
-      const std::string what = e.what();
-      EXPECT_EQ(what.rfind("tex.png: cannot decode PNG: ", 0), 0u) << what;
-      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-    }
-    EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+    SCOPED_TRACE(input.first);
+    expect_one_line_png_error([&] { decode_texture(input.second, "tex.png", true); }, "tex.png");
   }
   // An ICC profile libpng rejects (too short) is a warning: the image decodes, silently.
   std::vector<uint8_t> profile(40, 7);
@@ -220,15 +227,7 @@ TEST(PngTexture, CorruptAndDubiousFilesPrintNothingToStderr) {
   const fs::path path = fs::temp_directory_path() / ("phongrt_corrupt_" + std::to_string(::getpid()) + ".png");
   std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bad_data.data()),
                                               static_cast<std::streamsize>(bad_data.size()));
-  testing::internal::CaptureStderr();
-  try {
-    load_texture(path.string(), true);
-    ADD_FAILURE() << "decoded";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.file(), path.string());
-    EXPECT_EQ(e.message().rfind("cannot decode PNG: ", 0), 0u) << e.what();
-  }
-  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  expect_one_line_png_error([&] { load_texture(path.string(), true); }, path.string());
   fs::remove(path);
 }
 
@@ -260,15 +259,7 @@ TEST(PngImage, ReadImageGivesOpenImageIosPixelsAndCorruptFilesOneLine) {
   std::vector<uint8_t> corrupt = encode({"RGB 8-bit", PNG_COLOR_TYPE_RGB, 8});
   corrupt[corrupt.size() - 20] ^= 0x5a;  // inside IDAT
   write(corrupt);
-  testing::internal::CaptureStderr();
-  try {
-    read_image(path.string());
-    ADD_FAILURE() << "decoded";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.file(), path.string());
-    EXPECT_EQ(e.message().rfind("cannot decode PNG: ", 0), 0u) << e.what();
-  }
-  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  expect_one_line_png_error([&] { read_image(path.string()); }, path.string());
   fs::remove(path);
 }
 
