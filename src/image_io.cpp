@@ -242,9 +242,8 @@ Image read_image(const std::string& path) {
   const std::string colour_space = spec.get_string_attribute("oiio:ColorSpace");
   image.srgb_encoded = colour_space == "sRGB" || (colour_space.empty() && !spec.format.is_floating_point());
   image.pixels.resize(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
-  if (!png.bytes.empty()) {  // OpenImageIO's own conversion: the values its reader gives
-    OIIO::convert_pixel_values(png.sixteen_bit ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8, png.bytes.data(),
-                               OIIO::TypeDesc::FLOAT, image.pixels.data(), static_cast<int>(image.pixels.size()));
+  if (!png.bytes.empty()) {
+    png_read::convert_to_float(png, image.pixels.data());
     return image;
   }
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data())) {

@@ -3,6 +3,7 @@
 
 #include "phongrt/error.h"
 
+#include <OpenImageIO/imageio.h>
 #include <png.h>
 
 #include <bit>
@@ -154,6 +155,12 @@ Samples read_samples(const Input& input) {
   for (int y = 0; y < h.height; ++y) rows[y] = samples.bytes.data() + y * row_bytes;
   if (!read_rows(reader.handles.png, rows.data())) reader.fail(reader.source.message);
   return samples;
+}
+
+void convert_to_float(const Samples& samples, float* out) {
+  const size_t count = static_cast<size_t>(samples.width) * samples.height * samples.channels;
+  OIIO::convert_pixel_values(samples.sixteen_bit ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8,
+                             samples.bytes.data(), OIIO::TypeDesc::FLOAT, out, static_cast<int>(count));
 }
 
 }  // namespace phongrt::png_read

@@ -48,4 +48,8 @@ Header read_header(const Input& input);
 /// The samples; throws like read_header. (Callers that limit an image's size read its header first.)
 Samples read_samples(const Input& input);
 
+/// The samples as floats, width · height · channels of them written to `out`, by OpenImageIO's own conversion
+/// (integers scaled to [0, 1]): the values its PNG reader gives.
+void convert_to_float(const Samples& samples, float* out);
+
 }  // namespace phongrt::png_read

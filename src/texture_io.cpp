@@ -95,13 +95,12 @@ TextureSize probe_png(const png_read::Input& input) {
   return {header.width, header.height, header.channels};
 }
 
-// A PNG by libpng, its samples converted to float by OpenImageIO's own conversion: the values its reader gives.
+// A PNG by libpng, with the values OpenImageIO's reader gives.
 Texture decode_png(const png_read::Input& input, bool srgb) {
   probe_png(input);  // the size limit, before the samples are allocated
   const png_read::Samples samples = png_read::read_samples(input);
   std::vector<float> raw(static_cast<size_t>(samples.width) * samples.height * samples.channels);
-  OIIO::convert_pixel_values(samples.sixteen_bit ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8,
-                             samples.bytes.data(), OIIO::TypeDesc::FLOAT, raw.data(), static_cast<int>(raw.size()));
+  png_read::convert_to_float(samples, raw.data());
   return make_texture(input.label, samples.width, samples.height, samples.channels, -1, raw, srgb);
 }
 
