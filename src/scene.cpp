@@ -4,6 +4,8 @@
 #include "phongrt/error.h"
 #include "huge_pages.h"
 
+#include <algorithm>
+#include <cmath>
 #include <type_traits>
 #include <utility>
 
@@ -24,7 +26,9 @@ void bake_single_instances(Scene& scene) {
   std::vector<uint32_t> uses(scene.meshes.size(), 0);
   for (const Instance& instance : scene.instances) ++uses[instance.mesh];
   for (Mesh& mesh : scene.meshes) {
-    for (Vec3& n : mesh.normals) n = safe_normalize(n, Vec3(0.0f));
+    if (!mesh.unit_normals) {  // (set: baked before, and left as they were)
+      for (Vec3& n : mesh.normals) n = safe_normalize(n, Vec3(0.0f));
+    }
     move_to_huge_pages(mesh.positions, mesh.positions.size() + 1);  // the accel shares them: has_embree_padding
     move_to_huge_pages(mesh.normals);
     move_to_huge_pages(mesh.indices);
@@ -35,10 +39,24 @@ void bake_single_instances(Scene& scene) {
     Mesh& mesh = scene.meshes[instance.mesh];
     for (Vec3& p : mesh.positions) p = transform_point(instance.world_from_object, p);
     for (Vec3& n : mesh.normals) n = safe_normalize(instance.normal_from_object * n, Vec3(0.0f));
+    mesh.unit_normals = false;
     if (instance.flips_winding) {
       for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) std::swap(mesh.indices[t + 1], mesh.indices[t + 2]);
     }
     instance = make_instance(instance.mesh, instance.object, Mat4(1.0f));
+  }
+  // A hit record renormalises each vertex normal (falling back to the face normal where it is unusable). Where no
+  // normal of a mesh is unusable, that is done here once per vertex instead: stored as the record would make it,
+  // the same bits reach shading without the record's three square roots and divisions.
+  for (Mesh& mesh : scene.meshes) {
+    if (mesh.unit_normals) continue;
+    const auto usable = [](Vec3 n) {
+      const float len2 = glm::dot(n, n);
+      return len2 > 1e-30f && std::isfinite(len2);
+    };
+    mesh.unit_normals = !mesh.normals.empty() && std::all_of(mesh.normals.begin(), mesh.normals.end(), usable);
+    if (!mesh.unit_normals) continue;
+    for (Vec3& n : mesh.normals) n = safe_normalize(n, n);
   }
 }
 

@@ -79,6 +79,9 @@ constexpr float unit_triangle(int k, int c) { return k > 0 && c == k - 1 ? 1.0f 
 struct GatheredLanes {
   float dir[3][kMaxLanes];
   int32_t has_normals[kMaxLanes], flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
+  // Every lane's vertex normals are as normalising would leave them (Mesh::unit_normals on an untransformed
+  // instance), absent, or the lane is inactive: finish_lanes need not renormalise them.
+  bool unit_normals = true;
 };
 
 // Gather, lane by lane: the triangles' world-space vertices and normals, as arrays of components, and the lanes'
@@ -115,6 +118,7 @@ struct GatheredLanes {
   const Instance* instance = nullptr;
   const Mesh* mesh = nullptr;
   int32_t mesh_double_sided = 0;
+  g.unit_normals = true;
   for (int i = 0; i < kMaxLanes; ++i) {
     if (!(i < lanes && active[i])) {  // the unit triangle (0,0,0), (1,0,0), (0,1,0), seen from +Z
       for (int k = 0; k < 3; ++k) {
@@ -140,6 +144,7 @@ struct GatheredLanes {
     }
     Vec3 nv[3] = {Vec3(0.0f), Vec3(0.0f), Vec3(0.0f)};
     g.has_normals[i] = mesh->normals.empty() ? 0 : 1;
+    g.unit_normals &= !g.has_normals[i] || (instance->identity && mesh->unit_normals);
     if (g.has_normals[i]) {
       for (int k = 0; k < 3; ++k) nv[k] = mesh->normals[v[k]];
       if (!instance->identity) {
@@ -187,6 +192,7 @@ struct LaneSources {
   uint32_t mesh_id[kMaxLanes], material[kMaxLanes], object[kMaxLanes];
   uint32_t flips[kMaxLanes], double_sided[kMaxLanes];  // 0 or 1
   __mmask16 has_normals = 0;
+  bool unit_normals = true;  // GatheredLanes::unit_normals
 };
 
 // The sources of a packet whose active lanes hit untransformed instances, looked up once per run of lanes on the
@@ -215,12 +221,14 @@ PHONGRT_TARGET_AVX512 bool untransformed_sources(const Scene& scene, __mmask16 o
     src.flips[i] = instance->flips_winding ? 1 : 0;
     src.double_sided[i] = double_sided ? 1 : 0;
     if (!mesh->normals.empty()) src.has_normals |= static_cast<__mmask16>(1u << i);
+    src.unit_normals &= mesh->normals.empty() || mesh->unit_normals;
   }
   return true;
 }
 
 // Every lane the unit triangle: the records of a packet without a hit (sky).
 PHONGRT_TARGET_AVX512 void gather_no_hit_avx512(SurfaceLanes& out, GatheredLanes& g) {
+  g.unit_normals = true;
   for (int k = 0; k < 3; ++k) {
     for (int c = 0; c < 3; ++c) {
       _mm512_storeu_ps(out.vertex_position[k][c], _mm512_set1_ps(unit_triangle(k, c)));
@@ -389,6 +397,7 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
     store_lanes(on, reinterpret_cast<uint32_t*>(g.flips), broadcast(instance.flips_winding ? 1 : 0));
     store_lanes(on, reinterpret_cast<uint32_t*>(g.double_sided),
                 broadcast(scene.materials[mesh.material].double_sided ? 1 : 0));
+    g.unit_normals = mesh.normals.empty() || mesh.unit_normals;
   } else {  // several instances: each lane through its own mesh
     LaneSources src;
     if (!untransformed_sources(scene, on, instance_index, src)) return false;
@@ -417,6 +426,7 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
     store_lanes(on, out.object, _mm512_loadu_si512(src.object));
     store_lanes(on, reinterpret_cast<uint32_t*>(g.flips), _mm512_loadu_si512(src.flips));
     store_lanes(on, reinterpret_cast<uint32_t*>(g.double_sided), _mm512_loadu_si512(src.double_sided));
+    g.unit_normals = src.unit_normals;
   }
   store_lanes(on, out.instance, instance_ids);
   store_lanes(on, out.primitive, _mm512_maskz_loadu_epi32(on, primitive));
@@ -453,9 +463,13 @@ template <Isa isa>
   }
   normalize(ng[0], ng[1], ng[2], up[0], up[1], up[2]);
 
-  // Shading normal: each vertex normal renormalised (face normal where unusable or absent), blended, renormalised.
+  // Shading normal: each vertex normal renormalised (face normal where unusable or absent; normals baked unit
+  // already are what that makes of them, and lanes without normals take the face normal below), blended,
+  // renormalised.
   float (&shading)[3][kMaxLanes] = out.shading_normal;
-  for (int k = 0; k < 3; ++k) normalize(n[k][0], n[k][1], n[k][2], ng[0], ng[1], ng[2]);
+  if (!g.unit_normals) {
+    for (int k = 0; k < 3; ++k) normalize(n[k][0], n[k][1], n[k][2], ng[0], ng[1], ng[2]);
+  }
   for (int i = 0; i < kMaxLanes; ++i) {
     for (int c = 0; c < 3; ++c) {
       shading[c][i] = b[0][i] * n[0][c][i] + b[1][i] * n[1][c][i] + b[2][i] * n[2][c][i];

@@ -185,7 +185,7 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   // uv sets, on a mesh without normals, on a double-sided plane seen from both sides, of 8 lanes, across the
   // untransformed instances (with and without normals and uvs, single- and double-sided), across instances one
   // of which is transformed (the fallback), all on one triangle (broadcast vertices) of a mesh with and one without
-  // normals, and without any hit (a packet of sky: every lane the unit triangle).
+  // normals, and without any hit (a packet of sky: every lane the unit triangle); and all of it again baked.
   if (!isa_supported(Isa::avx512)) GTEST_SKIP() << "this CPU has no AVX-512";
   Scene scene;
   scene.materials.push_back(test::plain_material(Color(0.5f)));
@@ -202,37 +202,106 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   add_mesh_object(scene, std::move(floor), Mat4(1.0f), "floor");
   add_mesh_object(scene, make_box(Vec3(1.0f)), glm::translate(Mat4(1.0f), Vec3(0.0f, 3.0f, 0.0f)), "box");
   ASSERT_FALSE(scene.meshes[0].uvs[0].empty());
+  // And the same scene baked: normals stored unit (Mesh::unit_normals), the box moved into world space.
+  Scene baked_scene = scene;
+  bake_single_instances(baked_scene);
   int compared = 0;
-  for (int lanes : {kMaxLanes, 8, 1}) {
-    for (uint32_t case_index = 0; case_index < 9; ++case_index) {
+  for (const Scene* which : {&scene, &baked_scene}) {
+    for (int lanes : {kMaxLanes, 8, 1}) {
+      for (uint32_t case_index = 0; case_index < 9; ++case_index) {
+        int32_t active[kMaxLanes];
+        uint32_t instance[kMaxLanes], primitive[kMaxLanes];
+        Vec2 bary[kMaxLanes];
+        Vec3 direction[kMaxLanes];
+        for (int i = 0; i < kMaxLanes; ++i) {
+          const uint32_t lane = static_cast<uint32_t>(i);
+          active[i] = case_index == 5 || (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;  // case 5: no hit
+          // case 4 mixes all the instances, case 6 the three untransformed ones (in runs of one to three lanes)
+          // cases 7 and 8 put every lane on one triangle of the sphere and of the mesh without normals
+          instance[i] = case_index < 4   ? case_index
+                        : case_index == 6 ? (lane * lane / 3) % 3
+                        : case_index > 6  ? case_index - 7
+                                          : lane % 4;
+          const size_t triangles = which->meshes[which->instances[instance[i]].mesh].triangle_count();
+          primitive[i] = static_cast<uint32_t>((case_index > 6 ? 23u : 37u * lane + 11u * case_index) % triangles);
+          bary[i] = Vec2(0.05f * static_cast<float>(i % 9), 0.3f + 0.01f * static_cast<float>(i));
+          direction[i] = Vec3(0.2f * static_cast<float>(i % 3) - 0.2f, i % 2 ? -1.0f : 1.0f, 0.1f);
+        }
+        SurfaceLanes baseline, avx512;
+        std::memset(&baseline, 0xa5, sizeof baseline);  // unwritten bytes would differ
+        std::memset(&avx512, 0x5a, sizeof avx512);
+        make_surface_points(Isa::baseline, *which, lanes, active, instance, primitive, bary, direction, baseline);
+        make_surface_points(Isa::avx512, *which, lanes, active, instance, primitive, bary, direction, avx512);
+        EXPECT_EQ(std::memcmp(&baseline, &avx512, sizeof baseline), 0) << lanes << " lanes, case " << case_index;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 54);
+}
+
+TEST(Surface, NormalsBakedUnitGiveTheRecordsOfNormalsRenormalisedPerHit) {
+  // bake_single_instances stores a mesh's normals as a hit record would renormalise them and sets unit_normals;
+  // records then take them as they are. So the records of a baked mesh must be, bit for bit and in both instruction
+  // sets, those of the same normals normalised once and renormalised per hit (unit_normals clear), which is what
+  // every record did before. Normals of lengths 0.3 to 5 in perturbed directions: some of them, normalised once,
+  // are not left alone by a second normalisation, so a bake that set the flag without renormalising fails here.
+  Mesh raw = make_uv_sphere(16, 10, 1.5f);
+  for (size_t v = 0; v < raw.normals.size(); ++v) {
+    const float t = static_cast<float>(v);
+    raw.normals[v] = (0.3f + std::fmod(0.37f * t, 4.7f)) * (raw.normals[v] + 0.01f * Vec3(std::sin(t), std::cos(3.0f * t), 0.5f));
+  }
+  Scene baked = single_triangle_scene(raw, Mat4(1.0f));
+  bake_single_instances(baked);
+  ASSERT_TRUE(baked.meshes[0].unit_normals);
+  Scene once = single_triangle_scene(raw, Mat4(1.0f));
+  for (Vec3& n : once.meshes[0].normals) n = safe_normalize(n, Vec3(0.0f));
+  ASSERT_FALSE(once.meshes[0].unit_normals);
+  int moved = 0;  // normals a second normalisation changes: the case the flag's bake must get right
+  for (const Vec3& n : once.meshes[0].normals) moved += safe_normalize(n, n) != n ? 1 : 0;
+  ASSERT_GT(moved, 0);
+
+  const std::vector<Vec3> before = baked.meshes[0].normals;
+  bake_single_instances(baked);  // baking again leaves them alone
+  EXPECT_TRUE(baked.meshes[0].unit_normals);
+  EXPECT_EQ(baked.meshes[0].normals, before);
+
+  std::vector<Isa> isas = {Isa::baseline};
+  if (isa_supported(Isa::avx512)) isas.push_back(Isa::avx512);
+  const uint32_t triangles = static_cast<uint32_t>(raw.triangle_count());
+  int compared = 0;
+  for (const Isa isa : isas) {
+    for (uint32_t first = 0; first < triangles; first += kMaxLanes) {
       int32_t active[kMaxLanes];
-      uint32_t instance[kMaxLanes], primitive[kMaxLanes];
+      uint32_t instance[kMaxLanes] = {}, primitive[kMaxLanes];
       Vec2 bary[kMaxLanes];
       Vec3 direction[kMaxLanes];
       for (int i = 0; i < kMaxLanes; ++i) {
-        const uint32_t lane = static_cast<uint32_t>(i);
-        active[i] = case_index == 5 || (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;  // case 5: no hit
-        // case 4 mixes all the instances, case 6 the three untransformed ones (in runs of one to three lanes)
-        // cases 7 and 8 put every lane on one triangle of the sphere and of the mesh without normals
-        instance[i] = case_index < 4   ? case_index
-                      : case_index == 6 ? (lane * lane / 3) % 3
-                      : case_index > 6  ? case_index - 7
-                                        : lane % 4;
-        const size_t triangles = scene.meshes[scene.instances[instance[i]].mesh].triangle_count();
-        primitive[i] = static_cast<uint32_t>((case_index > 6 ? 23u : 37u * lane + 11u * case_index) % triangles);
-        bary[i] = Vec2(0.05f * static_cast<float>(i % 9), 0.3f + 0.01f * static_cast<float>(i));
-        direction[i] = Vec3(0.2f * static_cast<float>(i % 3) - 0.2f, i % 2 ? -1.0f : 1.0f, 0.1f);
+        active[i] = i % 7 == 6 ? 0 : -1;
+        primitive[i] = (first + static_cast<uint32_t>(i)) % triangles;
+        bary[i] = Vec2(0.11f + 0.03f * static_cast<float>(i % 5), 0.2f + 0.02f * static_cast<float>(i % 4));
+        direction[i] = Vec3(0.1f, -0.3f, -1.0f);
       }
-      SurfaceLanes baseline, avx512;
-      std::memset(&baseline, 0xa5, sizeof baseline);  // unwritten bytes would differ
-      std::memset(&avx512, 0x5a, sizeof avx512);
-      make_surface_points(Isa::baseline, scene, lanes, active, instance, primitive, bary, direction, baseline);
-      make_surface_points(Isa::avx512, scene, lanes, active, instance, primitive, bary, direction, avx512);
-      EXPECT_EQ(std::memcmp(&baseline, &avx512, sizeof baseline), 0) << lanes << " lanes, case " << case_index;
-      ++compared;
+      SurfaceLanes from_baked, from_once;
+      make_surface_points(isa, baked, kMaxLanes, active, instance, primitive, bary, direction, from_baked);
+      make_surface_points(isa, once, kMaxLanes, active, instance, primitive, bary, direction, from_once);
+      for (int i = 0; i < kMaxLanes; ++i) {
+        if (!active[i]) continue;
+        const SurfacePoint a = from_baked.point(i), b = from_once.point(i);
+        EXPECT_EQ(a.shading_normal, b.shading_normal) << "triangle " << primitive[i];
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(a.vertex_normal[k], b.vertex_normal[k]) << "triangle " << primitive[i];
+        ++compared;
+      }
     }
   }
-  EXPECT_EQ(compared, 27);
+  EXPECT_GT(compared, static_cast<int>(triangles) * 3 / 4);
+
+  // A mesh with an unusable normal keeps the per-hit renormalisation (its fallback is the hit's face normal).
+  Mesh holed = raw;
+  holed.normals[5] = Vec3(0.0f);
+  Scene with_hole = single_triangle_scene(holed, Mat4(1.0f));
+  bake_single_instances(with_hole);
+  EXPECT_FALSE(with_hole.meshes[0].unit_normals);
 }
 
 }  // namespace

@@ -24,6 +24,10 @@ struct Mesh {
   std::vector<Vec2> uvs[2];          ///< TEXCOORD_0 and TEXCOORD_1, per vertex, or empty
   std::vector<uint32_t> indices;     ///< three per triangle
   uint32_t material = 0;             ///< index into Scene::materials
+  /// Set by bake_single_instances when every normal is usable and stored as safe_normalize leaves it (a fixed
+  /// point of what a hit record does to it): records on an untransformed instance then take the normals as they
+  /// are, without renormalising each of a hit's three. Whoever changes `normals` afterwards clears it.
+  bool unit_normals = false;
 
   size_t triangle_count() const { return indices.size() / 3; }
 };
@@ -83,7 +87,8 @@ uint32_t add_mesh_object(Scene& scene, Mesh mesh, const Mat4& world_from_object,
 /// Moves every mesh placed exactly once into world space (positions, normals by the inverse-transpose,
 /// winding reversed under a mirror) and gives its instance the identity: hits on such meshes need no
 /// transforms. Also normalises every mesh's vertex normals, zeroing unusable ones (zero, NaN), which
-/// shading then replaces by the face normal. Meshes placed several times stay shared, in object space.
+/// shading then replaces by the face normal; a mesh left with no unusable normal gets them renormalised once more
+/// and Mesh::unit_normals set. Meshes placed several times stay shared, in object space.
 /// Leaves room for one more position after each mesh's last (see has_embree_padding), and moves arrays of 4 MiB or
 /// more to huge pages.
 void bake_single_instances(Scene& scene);
