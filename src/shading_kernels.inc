@@ -461,13 +461,8 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         if (trace) {
           // Shadow rays from the lanes that face the light and gain from it (or whose visibility is asked for),
           // every lane written: shadow_ray(position, shadow_ray_origin(lifted, offset, ng, to_light), at_hit).
-          uint32_t count = 0;
           #pragma omp simd
           for (int lane = 0; lane < W; ++lane) {
-            const bool dark = (c.diffuse[0][lane] <= 0.0f) & (c.diffuse[1][lane] <= 0.0f) & (c.diffuse[2][lane] <= 0.0f) &
-                              (c.specular[0][lane] <= 0.0f) & (c.specular[1][lane] <= 0.0f) &
-                              (c.specular[2][lane] <= 0.0f);  // is_zero of both
-            const bool cast = (c.facing[lane] != 0) & !dark;
             const float gx = surface.geometric_normal[0][lane], gy = surface.geometric_normal[1][lane],
                         gz = surface.geometric_normal[2][lane];
             const float lx = c.at_hit.to_light[0][lane], ly = c.at_hit.to_light[1][lane], lz = c.at_hit.to_light[2][lane];
@@ -488,14 +483,32 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
             rays.flags[lane] = 0;
             rays.geom_id[lane] = kNoId;
             rays.inst_id[lane] = kNoId;
-            traced.lanes[lane] = cast ? -1 : 0;
-            count += cast ? 1u : 0u;
           }
-          if (context.trace_every_light) {  // the AOVs want visibility where the light gives nothing too
-            count = 0;
+          // Which lanes cast. A facing lane's diffuse term decides on its own unless it is zero; only then is its
+          // specular read. So in a packet without such a lane (a branch, predicted, not a select) the query waits
+          // for the light's direction but not for the power's long chain of dependent operations, which runs on
+          // beside Embree's traversal.
+          int32_t unlit = 0;  // a facing lane without diffuse light
+          #pragma omp simd reduction(|:unlit)
+          for (int lane = 0; lane < W; ++lane) {
+            unlit |= (c.facing[lane] != 0) & (c.diffuse[0][lane] <= 0.0f) & (c.diffuse[1][lane] <= 0.0f) &
+                     (c.diffuse[2][lane] <= 0.0f);
+          }
+          uint32_t count = 0;
+          if (context.trace_every_light || !unlit) {  // the AOVs want visibility where the light gives nothing too
             #pragma omp simd reduction(+:count)
             for (int lane = 0; lane < W; ++lane) {
               const bool cast = c.facing[lane] != 0;
+              traced.lanes[lane] = cast ? -1 : 0;
+              count += cast ? 1u : 0u;
+            }
+          } else {
+            #pragma omp simd reduction(+:count)
+            for (int lane = 0; lane < W; ++lane) {
+              const bool dark = (c.diffuse[0][lane] <= 0.0f) & (c.diffuse[1][lane] <= 0.0f) &
+                                (c.diffuse[2][lane] <= 0.0f) & (c.specular[0][lane] <= 0.0f) &
+                                (c.specular[1][lane] <= 0.0f) & (c.specular[2][lane] <= 0.0f);  // is_zero of both
+              const bool cast = (c.facing[lane] != 0) & !dark;
               traced.lanes[lane] = cast ? -1 : 0;
               count += cast ? 1u : 0u;
             }
