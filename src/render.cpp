@@ -6,6 +6,7 @@
 #include "phongrt/sampling.h"
 #include "huge_pages.h"
 #include "isa_target.h"
+#include "prefetch.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -133,7 +134,7 @@ void prefetch_rows(const std::vector<T, A>& layer, size_t layers, size_t pixels,
       const T* row = layer.data() + l * pixels + static_cast<size_t>(y) * width;
       const auto end = reinterpret_cast<uintptr_t>(row + x1);
       for (auto line = reinterpret_cast<uintptr_t>(row + x0) & ~uintptr_t(63); line < end; line += 64) {
-        __builtin_prefetch(reinterpret_cast<const void*>(line), 1, 2);
+        prefetch<1>(reinterpret_cast<const void*>(line));
       }
     }
   }

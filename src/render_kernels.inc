@@ -32,18 +32,20 @@ struct BlockPatterns {
   float u[kAhead][kMaxLanes], v[kAhead][kMaxLanes];
 };
 
-// Prefetches the vertex data of a traced packet's hits (their index rows were prefetched when it was traced).
+// Prefetches the index rows of a traced packet's hits, for its hit records. Lanes mostly hit one instance, whose
+// mesh is looked up once per run of lanes on it (a chain of three loads a lane had cost the hall's frames more than
+// the prefetches saved), and a lane on the triangle of the lane before it is skipped (the hall's packets mostly lie
+// on one triangle).
 template <int W>
-void prefetch_vertices(const Scene& scene, const TracedPacket<W>& t) {
+void prefetch_index_rows(const Scene& scene, const uint32_t* instances, const uint32_t* primitives) {
+  uint32_t looked_up = kNoId;
+  const uint32_t* indices = nullptr;
   for (int lane = 0; lane < W; ++lane) {
-    if (t.instance[lane] == kNoId) continue;
-    const Mesh& mesh = mesh_of(scene, t.instance[lane]);
-    const uint32_t* row = &mesh.indices[3 * static_cast<size_t>(t.primitive[lane])];
-    for (int k = 0; k < 3; ++k) {
-      __builtin_prefetch(&mesh.positions[row[k]]);
-      if (!mesh.normals.empty()) __builtin_prefetch(&mesh.normals[row[k]]);
-      if (!mesh.uvs[0].empty()) __builtin_prefetch(&mesh.uvs[0][row[k]]);
-    }
+    const uint32_t instance = instances[lane];
+    if (instance == kNoId) continue;
+    if (lane > 0 && instance == instances[lane - 1] && primitives[lane] == primitives[lane - 1]) continue;
+    if (instance != looked_up) looked_up = instance, indices = mesh_of(scene, instance).indices.data();
+    prefetch(indices + 3 * static_cast<size_t>(primitives[lane]));
   }
 }
 
@@ -131,11 +133,7 @@ template <int W>
     traced += t.active.lanes[lane] ? 1u : 0u;
   }
   primary_rays += traced;
-  for (int lane = 0; job.prefetch_hits && lane < W; ++lane) {
-    if (t.instance[lane] != kNoId) {
-      __builtin_prefetch(&mesh_of(job.scene, t.instance[lane]).indices[3 * static_cast<size_t>(t.primitive[lane])]);
-    }
-  }
+  if (job.prefetch_hits) prefetch_index_rows<W>(job.scene, t.instance, t.primitive);
 }
 
 template <int W>
@@ -182,9 +180,10 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
 
   // The tile's packets, one per block and pixel sample, in order k = (block row, block, sample), go in groups of
   // kGroup: a group's packets are traced one after another (Embree's calls back to back), then shaded one by one.
-  // Packet k + 1's vertex data is prefetched (where the meshes outgrow the caches: job.prefetch_hits) before packet k
-  // is shaded, its index rows when it was traced: the cache misses of the hit records are in flight while the core
-  // shades.
+  // A packet's index rows are prefetched when it is traced (where the meshes outgrow the caches: job.prefetch_hits):
+  // their cache misses are in flight while the core shades the packets before it. (Prefetching the vertices too, a
+  // packet ahead, made the 1M-triangle terrain's frames 1% faster and the hall's 3% slower; until the thirtieth
+  // session the compiler had dropped that prefetch, see prefetch.h.)
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
   constexpr int kGroup = 16;  // a 16×16 tile at one sample, in packets of 16 lanes
@@ -197,17 +196,19 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
                  scratch.primary_rays, patterns);
   };
 
-  if (!job.record) prefetch_film_rows(film, x0, x1, y0, std::min(y0 + BH, y1));
+  // The film's lines are prefetched where a sample writes layers besides the beauty; the beauty alone is one stream,
+  // which the hardware's prefetcher follows (prefetching it too made the Duck's frames 3% slower).
+  const bool prefetch_film = !job.record && layers;
+  if (prefetch_film) prefetch_film_rows(film, x0, x1, y0, std::min(y0 + BH, y1));
   for (int k = 0; k < packets; ++k) {
     const int g = k % kGroup;  // packet k in its group
     if (g == 0) {
       for (int j = k; j < std::min(k + kGroup, packets); ++j) trace(j, group[j - k]);
     }
-    if (!job.record && k % spp == 0) {  // the film lines of the block below, a block row ahead
+    if (prefetch_film && k % spp == 0) {  // the film lines of the block below, a block row ahead
       const int block = k / spp, below = y0 + (block / blocks_x + 1) * BH, bx = x0 + (block % blocks_x) * BW;
       if (below < y1) prefetch_film_rows(film, bx, std::min(bx + BW, x1), below, std::min(below + BH, y1));
     }
-    if (g + 1 < kGroup && k + 1 < packets && job.prefetch_hits) prefetch_vertices(scene, group[g + 1]);
     const TracedPacket<W>& t = group[g];
     const int s = t.s;
     const LaneMask<W>& active = t.active;

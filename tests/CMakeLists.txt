@@ -46,3 +46,7 @@ add_test(NAME example_render_file COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/example_te
 # The AVX-512 kernels against the baseline ones, byte for byte (skipped on CPUs without AVX-512).
 add_test(NAME isa_kernels COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/isa_test.sh $<TARGET_FILE:phongrt>)
 set_tests_properties(isa_kernels PROPERTIES SKIP_RETURN_CODE 77)
+
+# The render loop's software prefetches survive compilation (skipped without objdump).
+add_test(NAME prefetch_instructions COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/prefetch_test.sh $<TARGET_FILE:phongrt>)
+set_tests_properties(prefetch_instructions PROPERTIES SKIP_RETURN_CODE 77)
