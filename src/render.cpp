@@ -19,7 +19,6 @@
 #include <mutex>
 #include <type_traits>
 
-#include <unistd.h>  // sysconf: the L2 size
 
 namespace phongrt {
 namespace {
@@ -85,20 +84,21 @@ struct Job {
   bool prefetch_hits = true;   // prefetch the hit records' mesh data (not for meshes that stay in the caches)
 };
 
-// Whether the meshes' data a hit record reads (index rows, positions, normals, uvs) is more than a core's L2 keeps
-// (as the C library reads it from the CPU, 1 MiB when it cannot; 1 MiB on the development VM): below that the tile
-// kernel's software prefetches of it only cost instructions.
-// Measured there (docs/performance.md, twenty-fifth session): without them BoxTextured and Duck (kilobytes) ran 3.5%
-// and 2.4% faster; above it they pay or break even (without them the terrain and the spheres of 1M triangles, 24 MB
-// each, ran 2.1% and 0.6% slower, SheenCloth, 3 MB, 0.3-1% slower, the hall, 7 MB, 1.5% faster).
+// Whether the meshes' data a hit record reads (index rows, positions, normals, uvs) is more than 16 MiB: below that
+// it stays in the last-level cache of current server CPUs (32 MiB a Zen 4/5 CCD) between frames, the row loads of a
+// packet's sixteen lanes overlap its misses, and the tile kernel's software prefetch of the index rows only costs
+// time. (The bound is a constant: inside a VM the C library reports the host's whole L3, 508 MiB on this one.)
+// Measured (docs/performance.md, twenty-fifth and thirtieth sessions), without the prefetch: BoxTextured and Duck
+// (kilobytes) 3.5% and 2.4% faster, SheenCloth (3 MB) 0.3-1% slower then and the same now, the hall (7 MB) 1.5% then
+// and 2.3% now faster; the terrain and the spheres of 1M triangles (24 MB each) 2.1% and 0.6% then, 2.0% and 0.8% now
+// slower.
 bool meshes_outgrow_the_caches(const Scene& scene) {
-  const long l2 = sysconf(_SC_LEVEL2_CACHE_SIZE);  // 0 or −1 where unknown
-  const size_t cache_bytes = l2 > 0 ? static_cast<size_t>(l2) : size_t{1} << 20;
+  constexpr size_t kCacheBytes = size_t{16} << 20;
   size_t bytes = 0;
   for (const Mesh& mesh : scene.meshes) {
     bytes += mesh.indices.size() * sizeof(uint32_t) + mesh.positions.size() * sizeof(Vec3) +
              mesh.normals.size() * sizeof(Vec3) + (mesh.uvs[0].size() + mesh.uvs[1].size()) * sizeof(Vec2);
-    if (bytes > cache_bytes) return true;
+    if (bytes > kCacheBytes) return true;
   }
   return false;
 }
