@@ -328,6 +328,44 @@ PHONGRT_TARGET_AVX512 inline void gather_vertices_avx512(__mmask16 on, __mmask16
   }
 }
 
+// gather_vertices_avx512() for a packet on one mesh whose active lanes hit at most kFewTriangles distinct triangles
+// (a third of the hall's packets at 1920×1080 hit two to four): each triangle's vertices loaded once and moved into
+// its lanes, where sixteen row loads and transposes per array would load the same rows again and again. The same
+// values in the same places. False, writing nothing, for a packet on more triangles.
+PHONGRT_TARGET_AVX512 inline bool gather_few_triangles_avx512(__mmask16 on, __mmask16 has_normals,
+                                                              const uint32_t* primitive, const Mesh& mesh,
+                                                              SurfaceLanes& out, __m512i (&vertex)[3]) {
+  constexpr int kFewTriangles = 4;
+  const __m512i primitives = _mm512_maskz_loadu_epi32(on, primitive);
+  __mmask16 lanes_on[kFewTriangles];
+  const uint32_t* row[kFewTriangles];
+  int count = 0;
+  for (__mmask16 left = on; left != 0; ++count) {
+    if (count == kFewTriangles) return false;
+    const uint32_t p = primitive[__builtin_ctz(left)];
+    lanes_on[count] = _mm512_mask_cmpeq_epi32_mask(left, primitives, broadcast(p));
+    row[count] = &mesh.indices[3 * static_cast<size_t>(p)];
+    left &= static_cast<__mmask16>(~lanes_on[count]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    vertex[k] = _mm512_setzero_si512();
+    for (int t = 0; t < count; ++t) vertex[k] = _mm512_mask_mov_epi32(vertex[k], lanes_on[t], broadcast(row[t][k]));
+    for (int c = 0; c < 3; ++c) {
+      __m512 position = _mm512_set1_ps(unit_triangle(k, c)), normal = _mm512_setzero_ps();
+      for (int t = 0; t < count; ++t) {
+        const uint32_t v = row[t][k];
+        position = _mm512_mask_mov_ps(position, lanes_on[t], _mm512_set1_ps(mesh.positions[v][c]));
+        if (has_normals) {
+          normal = _mm512_mask_mov_ps(normal, lanes_on[t] & has_normals, _mm512_set1_ps(mesh.normals[v][c]));
+        }
+      }
+      _mm512_storeu_ps(out.vertex_position[k][c], position);
+      _mm512_storeu_ps(out.vertex_normal[k][c], normal);
+    }
+  }
+  return true;
+}
+
 // gather_lanes() in AVX-512 for a packet whose active lanes all hit untransformed instances (after
 // bake_single_instances, every instance of a mesh placed once): its index rows, positions and normals by row loads
 // (load_rows), its barycentrics and directions by permutes; its uvs by row loads when the lanes share one
@@ -360,7 +398,7 @@ PHONGRT_TARGET_AVX512 bool gather_untransformed_avx512(const Scene& scene, int l
     const bool one_triangle = !_mm512_mask_cmpneq_epi32_mask(on, primitives, broadcast(first_primitive));
     if (one_triangle) {
       gather_vertices_avx512<true>(on, has_normals, primitive, indices, positions, normals, out, vertex);
-    } else {
+    } else if (!gather_few_triangles_avx512(on, has_normals, primitive, mesh, out, vertex)) {
       gather_vertices_avx512<false>(on, has_normals, primitive, indices, positions, normals, out, vertex);
     }
     gather_barycentrics_avx512(lanes, on, bary, ray_direction, out, g);

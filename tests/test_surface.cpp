@@ -185,7 +185,8 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   // uv sets, on a mesh without normals, on a double-sided plane seen from both sides, of 8 lanes, across the
   // untransformed instances (with and without normals and uvs, single- and double-sided), across instances one
   // of which is transformed (the fallback), all on one triangle (broadcast vertices) of a mesh with and one without
-  // normals, and without any hit (a packet of sky: every lane the unit triangle); and all of it again baked.
+  // normals, on three and four triangles of one mesh (each triangle loaded once), and without any hit (a packet of
+  // sky: every lane the unit triangle); and all of it again baked.
   if (!isa_supported(Isa::avx512)) GTEST_SKIP() << "this CPU has no AVX-512";
   Scene scene;
   scene.materials.push_back(test::plain_material(Color(0.5f)));
@@ -208,7 +209,7 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
   int compared = 0;
   for (const Scene* which : {&scene, &baked_scene}) {
     for (int lanes : {kMaxLanes, 8, 1}) {
-      for (uint32_t case_index = 0; case_index < 9; ++case_index) {
+      for (uint32_t case_index = 0; case_index < 11; ++case_index) {
         int32_t active[kMaxLanes];
         uint32_t instance[kMaxLanes], primitive[kMaxLanes];
         Vec2 bary[kMaxLanes];
@@ -217,13 +218,17 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
           const uint32_t lane = static_cast<uint32_t>(i);
           active[i] = case_index == 5 || (i + static_cast<int>(case_index)) % 6 == 5 ? 0 : -1;  // case 5: no hit
           // case 4 mixes all the instances, case 6 the three untransformed ones (in runs of one to three lanes)
-          // cases 7 and 8 put every lane on one triangle of the sphere and of the mesh without normals
+          // cases 7 and 8 put every lane on one triangle of the sphere and of the mesh without normals, cases 9 and
+          // 10 on three and on four (the few-triangles gather)
           instance[i] = case_index < 4   ? case_index
                         : case_index == 6 ? (lane * lane / 3) % 3
+                        : case_index > 8  ? case_index - 9
                         : case_index > 6  ? case_index - 7
                                           : lane % 4;
           const size_t triangles = which->meshes[which->instances[instance[i]].mesh].triangle_count();
-          primitive[i] = static_cast<uint32_t>((case_index > 6 ? 23u : 37u * lane + 11u * case_index) % triangles);
+          const uint32_t few = case_index == 9 ? 23u + lane % 3u : 5u + lane / 5u;
+          primitive[i] = static_cast<uint32_t>(
+              (case_index > 8 ? few : case_index > 6 ? 23u : 37u * lane + 11u * case_index) % triangles);
           bary[i] = Vec2(0.05f * static_cast<float>(i % 9), 0.3f + 0.01f * static_cast<float>(i));
           direction[i] = Vec3(0.2f * static_cast<float>(i % 3) - 0.2f, i % 2 ? -1.0f : 1.0f, 0.1f);
         }
@@ -237,7 +242,7 @@ TEST(Surface, EveryInstructionSetWritesTheSameRecords) {
       }
     }
   }
-  EXPECT_EQ(compared, 54);
+  EXPECT_EQ(compared, 66);
 }
 
 TEST(Surface, NormalsBakedUnitGiveTheRecordsOfNormalsRenormalisedPerHit) {
