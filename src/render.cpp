@@ -19,7 +19,6 @@
 #include <mutex>
 #include <type_traits>
 
-
 namespace phongrt {
 namespace {
 

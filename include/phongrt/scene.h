@@ -24,9 +24,9 @@ struct Mesh {
   std::vector<Vec2> uvs[2];          ///< TEXCOORD_0 and TEXCOORD_1, per vertex, or empty
   std::vector<uint32_t> indices;     ///< three per triangle
   uint32_t material = 0;             ///< index into Scene::materials
-  /// Set by bake_single_instances when every normal is usable and stored as safe_normalize leaves it (a fixed
-  /// point of what a hit record does to it): records on an untransformed instance then take the normals as they
-  /// are, without renormalising each of a hit's three. Whoever changes `normals` afterwards clears it.
+  /// Set by bake_single_instances when every normal is usable and already renormalised as a hit record would
+  /// renormalise it: records on an untransformed instance then take the normals as they are, without renormalising
+  /// each of a hit's three. Whoever changes `normals` afterwards clears it.
   bool unit_normals = false;
 
   size_t triangle_count() const { return indices.size() / 3; }
