@@ -47,9 +47,16 @@ void bake_single_instances(Scene& scene) {
   }
   // A hit record renormalises each vertex normal (falling back to the face normal where it is unusable). Where no
   // normal of a mesh is unusable, that is done here once per vertex instead: stored as the record would make it,
-  // the same bits reach shading without the record's three square roots and divisions.
-  for (Mesh& mesh : scene.meshes) {
-    if (mesh.unit_normals) continue;
+  // the same bits reach shading without the record's three square roots and divisions. Not for a mesh that a
+  // transformed instance places: its hits transform the stored normal first, and renormalising it here would
+  // change their bits.
+  std::vector<bool> transformed(scene.meshes.size(), false);
+  for (const Instance& instance : scene.instances) {
+    if (!instance.identity) transformed[instance.mesh] = true;
+  }
+  for (size_t m = 0; m < scene.meshes.size(); ++m) {
+    Mesh& mesh = scene.meshes[m];
+    if (mesh.unit_normals || transformed[m]) continue;
     const auto usable = [](Vec3 n) {
       const float len2 = glm::dot(n, n);
       return len2 > 1e-30f && std::isfinite(len2);

@@ -301,6 +301,47 @@ TEST(Surface, NormalsBakedUnitGiveTheRecordsOfNormalsRenormalisedPerHit) {
   }
   EXPECT_GT(compared, static_cast<int>(triangles) * 3 / 4);
 
+  // A mesh placed twice, once as it is and once rotated and scaled: bake leaves it shared, and the records of both
+  // placements must still be those of normals normalised once (a transformed hit transforms the stored normal
+  // before renormalising it, so renormalising the stored one again would change its bits).
+  const auto placed_twice = [&](const std::vector<Vec3>& normals) {
+    Scene scene = single_triangle_scene(raw, Mat4(1.0f));
+    scene.meshes[0].normals = normals;
+    const Mat4 turned = glm::scale(glm::rotate(Mat4(1.0f), 0.7f, Vec3(0.3f, 1.0f, 0.2f)), Vec3(1.0f, 2.5f, 0.6f));
+    scene.instances.push_back(make_instance(0, 0, turned));
+    return scene;
+  };
+  Scene shared = placed_twice(raw.normals);
+  bake_single_instances(shared);
+  const Scene shared_once = placed_twice(once.meshes[0].normals);
+  for (const Isa isa : isas) {
+    for (uint32_t placement = 0; placement < 2; ++placement) {
+      for (uint32_t first = 0; first < triangles; first += kMaxLanes) {
+        int32_t active[kMaxLanes];
+        uint32_t instance[kMaxLanes], primitive[kMaxLanes];
+        Vec2 bary[kMaxLanes];
+        Vec3 direction[kMaxLanes];
+        for (int i = 0; i < kMaxLanes; ++i) {
+          active[i] = -1;
+          instance[i] = placement;
+          primitive[i] = (first + static_cast<uint32_t>(i)) % triangles;
+          bary[i] = Vec2(0.13f + 0.02f * static_cast<float>(i % 6), 0.3f);
+          direction[i] = Vec3(-0.2f, 0.1f, -1.0f);
+        }
+        SurfaceLanes from_baked, from_once;
+        make_surface_points(isa, shared, kMaxLanes, active, instance, primitive, bary, direction, from_baked);
+        make_surface_points(isa, shared_once, kMaxLanes, active, instance, primitive, bary, direction, from_once);
+        for (int i = 0; i < kMaxLanes; ++i) {
+          const SurfacePoint a = from_baked.point(i), b = from_once.point(i);
+          EXPECT_EQ(a.shading_normal, b.shading_normal) << "placement " << placement << ", triangle " << primitive[i];
+          for (int k = 0; k < 3; ++k) {
+            EXPECT_EQ(a.vertex_normal[k], b.vertex_normal[k]) << "placement " << placement << ", triangle " << primitive[i];
+          }
+        }
+      }
+    }
+  }
+
   // A mesh with an unusable normal keeps the per-hit renormalisation (its fallback is the hit's face normal).
   Mesh holed = raw;
   holed.normals[5] = Vec3(0.0f);

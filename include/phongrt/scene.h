@@ -87,8 +87,8 @@ uint32_t add_mesh_object(Scene& scene, Mesh mesh, const Mat4& world_from_object,
 /// Moves every mesh placed exactly once into world space (positions, normals by the inverse-transpose,
 /// winding reversed under a mirror) and gives its instance the identity: hits on such meshes need no
 /// transforms. Also normalises every mesh's vertex normals, zeroing unusable ones (zero, NaN), which
-/// shading then replaces by the face normal; a mesh left with no unusable normal gets them renormalised once more
-/// and Mesh::unit_normals set. Meshes placed several times stay shared, in object space.
+/// shading then replaces by the face normal; a mesh left with no unusable normal and no transformed instance gets
+/// them renormalised once more and Mesh::unit_normals set. Meshes placed several times stay shared, in object space.
 /// Leaves room for one more position after each mesh's last (see has_embree_padding), and moves arrays of 4 MiB or
 /// more to huge pages.
 void bake_single_instances(Scene& scene);
