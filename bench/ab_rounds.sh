@@ -9,7 +9,8 @@
 # medians over the rounds: each binary's render / ceiling and all AOVs / ceiling (measured frame by frame inside one
 # process, so they survive a change of the host's speed between runs), and B/A of ms per frame (which does not:
 # trust it only when the rounds' own ms agree); and, where both benches report it, render / Embree's time alone
-# with AOVs off and on. Each run is of a fresh copy of its binary (see below). Needs python3 for the medians.
+# with AOVs off and on, and the all-AOV render against the ceiling of its own (closest-hit) shadow queries. Each
+# run is of a fresh copy of its binary (see below). Needs python3 for the medians.
 set -euo pipefail
 usage() { echo "usage: $0 A_BENCH B_BENCH [SCENES [ROUNDS [WIDTH HEIGHT]]] [-- MORE BENCH OPTIONS]" >&2; exit 2; }
 positional=()
@@ -64,4 +65,7 @@ for scene in runs["a"][0]:
         print(f"{'':<14} render/Embree A {median([x['embree_ratio'] for x in a]):.3f} "
               f"B {median([y['embree_ratio'] for y in b]):.3f}, all AOVs A "
               f"{median([x['aov_embree_ratio'] for x in a]):.3f} B {median([y['aov_embree_ratio'] for y in b]):.3f}")
+    if "aov_ceiling_ratio" in a[0] and "aov_ceiling_ratio" in b[0]:  # all AOVs against the ceiling of their queries
+        print(f"{'':<14} all AOVs / AOV ceiling A {median([x['aov_ceiling_ratio'] for x in a]):.3f} "
+              f"B {median([y['aov_ceiling_ratio'] for y in b]):.3f}")
 PY

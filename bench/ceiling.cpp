@@ -40,6 +40,7 @@ struct Packet<8> {
 struct Counts {
   uint64_t primary = 0, shadow = 0;
   uint64_t tile_ticks = 0, embree_ticks = 0;  // with CeilingOptions::time_embree
+  uint64_t blocked = 0;                       // likewise
 };
 
 // A cheap, monotonic tick count for the split of a trace into Embree's time and the ceiling's own: the
@@ -75,7 +76,9 @@ void trace_tile(RTCScene scene, const CameraRays& cam, const Light* light, const
   // 8-wide halves and assert that the rays they take are valid; with garbage in inactive lanes that fired (under
   // valgrind, which offers no AVX-512, it stopped bench/count_work.sh). The renderer writes every lane.
   alignas(64) typename Packet<W>::RayHit rh{};
-  alignas(64) typename Packet<W>::RayT shadow{};
+  // A ray and a hit: the hit is written only by closest-hit shadow queries (CeilingOptions::closest_hit_shadows).
+  alignas(64) typename Packet<W>::RayHit shadow_hit{};
+  typename Packet<W>::RayT& shadow = shadow_hit.ray;
   alignas(64) int valid[W];
   alignas(64) int shadow_valid[W];
   const int spp = options.offsets ? options.spp : 1;
@@ -130,13 +133,29 @@ void trace_tile(RTCScene scene, const CameraRays& cam, const Light* light, const
           shadow.time[lane] = 0.0f;
           shadow.mask[lane] = 0xffffffffu;
           shadow.flags[lane] = 0;
+          if (options.closest_hit_shadows) {  // (the any-hit ceiling stays as it was)
+            shadow_hit.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+            shadow_hit.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+          }
           shadow_valid[lane] = -1;
           any = true;
           ++counts.shadow;
         }
         if (any) {
-          embree_call<kTimed>(counts.embree_ticks,
-                              [&] { Packet<W>::occluded(shadow_valid, scene, &context, &shadow); });
+          embree_call<kTimed>(counts.embree_ticks, [&] {
+            if (options.closest_hit_shadows) {
+              Packet<W>::intersect(shadow_valid, scene, &context, &shadow_hit);
+            } else {
+              Packet<W>::occluded(shadow_valid, scene, &context, &shadow);
+            }
+          });
+          if constexpr (kTimed) {  // a blocked ray: a hit (closest-hit), or tfar set to −∞ (any-hit)
+            for (int lane = 0; lane < W; ++lane) {
+              const bool blocked = options.closest_hit_shadows ? shadow_hit.hit.geomID[lane] != RTC_INVALID_GEOMETRY_ID
+                                                               : shadow.tfar[lane] < 0.0f;
+              counts.blocked += (shadow_valid[lane] != 0 && blocked) ? 1u : 0u;
+            }
+          }
         }
       }
     }
@@ -239,6 +258,7 @@ CeilingResult CeilingScene::trace(const Scene& scene, const Camera& camera, cons
     result.shadow_rays += c.shadow;
     tile_ticks += c.tile_ticks;
     embree_ticks += c.embree_ticks;
+    result.blocked_shadow_rays += c.blocked;
   }
   result.embree_share = tile_ticks ? static_cast<double>(embree_ticks) / static_cast<double>(tile_ticks) : 0.0;
   return result;

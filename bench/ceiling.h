@@ -1,6 +1,7 @@
 // ceiling.h — the throughput ceiling: the renderer's own rays (camera rays in 4×4 or 4×2 packets per 16×16
 // tile, each block's pixel samples in turn, then one shadow ray per hit facing the light) cast with bare Embree
-// calls, with no surface records, no shading and no film. render / ceiling is what the renderer adds.
+// calls, with no surface records, no shading and no film. render / ceiling is what the renderer adds. With
+// closest_hit_shadows the shadow queries are the all-AOV render's (the nearest occluder found, not any).
 #pragma once
 
 #include "phongrt/scene.h"
@@ -17,6 +18,9 @@ struct CeilingOptions {
   bool shadows = true;
   bool robust = true;
   bool compact = false;
+  /// Shadow rays as closest-hit queries (rtcIntersect) instead of any-hit ones (rtcOccluded): the queries the render
+  /// makes when the light.occluder AOV names each shadow's nearest caster. The all-AOV render's own ceiling.
+  bool closest_hit_shadows = false;
   /// Samples per pixel. Above 1 the camera rays go through `offsets` (sample_offsets(): the renderer's pixel
   /// sample positions, computed beforehand so the ceiling's time is Embree's alone).
   int spp = 1;
@@ -38,6 +42,8 @@ struct CeilingResult {
   /// With time_embree: the share of the tiles' time spent inside Embree's calls (0–1). The rest is the ceiling's
   /// own work: each lane's camera ray and shadow ray set up one by one, and the packets filled.
   double embree_share = 0.0;
+  /// With time_embree: how many shadow rays were found blocked (the same for either kind of shadow query).
+  uint64_t blocked_shadow_rays = 0;
 };
 
 /// A raw-Embree copy of the scene's geometry (built once, traced many times).

@@ -87,6 +87,10 @@ struct Row {
   double ceiling_primary_ms = 0, primary_ms = 0;  // the camera rays alone: the ceiling's, and the render's (no shadows)
   double primary_ratio = 0;  // camera rays only (no shadows): render / ceiling
   double aov_ms = 0, aov_ratio = 0;
+  // The all-AOV render against its own ceiling: the same rays with the shadow queries it makes (closest-hit, to
+  // name each shadow's occluder), where aov_ratio holds it against the any-hit queries of the render without AOVs.
+  double aov_ceiling_ms = 0, aov_ceiling_ratio = 0, aov_ceiling_embree_share = 0, aov_ceiling_embree_ratio = 0;
+  uint64_t blocked_any_hit = 0, blocked_closest_hit = 0;  // shadow rays found blocked by either kind of query
   // The share of the ceiling's time inside Embree's calls (the rest sets its rays up, lane by lane), and the two
   // ratios against that part alone: render / Embree's time for the same rays, with AOVs off and with all AOVs.
   double ceiling_embree_share = 0, embree_ratio = 0, aov_embree_ratio = 0;
@@ -160,6 +164,8 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   const CeilingScene ceiling(scene, ceiling_options);
   CeilingOptions ceiling_primary_options = ceiling_options;
   ceiling_primary_options.shadows = false;
+  CeilingOptions ceiling_aov_options = ceiling_options;
+  ceiling_aov_options.closest_hit_shadows = true;
   row.ceiling_build_s = ceiling.build_seconds();
 
   RenderOptions options;
@@ -174,12 +180,17 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   RenderOptions one_thread = options;
   one_thread.threads = 1;
 
-  std::vector<double> render_t, primary_t, aov_t, one_t, ceiling_t, ceiling_primary_t;
-  RenderStats stats, primary_stats;
+  std::vector<double> render_t, primary_t, aov_t, one_t, ceiling_t, ceiling_primary_t, ceiling_aov_t;
+  RenderStats stats, primary_stats, aov_stats;
   Film film, primary_film, aov_film, one_film;  // reused frame to frame, as an animation would
-  CeilingResult ceiling_result, ceiling_primary_result;
+  CeilingResult ceiling_result, ceiling_primary_result, ceiling_aov_result;
+  // Each timed frame follows an untimed frame of the same work, as in an animation: its BVH, mesh data and film are
+  // as warm as that work leaves them, whatever ran before. (Until the thirty-first session each ran once per round,
+  // so the ceiling followed the all-AOV render, whose film stores, 64 MiB at 960×540, evicted its BVH, and the
+  // render's own data had gone cold by its turn too: docs/performance.md, thirty-first session.)
   for (int f = 0; f < settings.frames + 1; ++f) {  // frame 0 warms caches and thread pools: dropped
     const auto timed = [&](auto&& work, std::vector<double>& out) {
+      if (f > 0) work();  // (frame 0 is a warm-up of its own)
       const auto start = Clock::now();
       const double cpu_start = process_cpu_seconds();
       work();
@@ -191,16 +202,25 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
     timed([&] { render(scene, accel, camera, options, film, &stats); }, render_t);
     timed([&] { render(scene, accel, camera, primary_only, primary_film, &primary_stats); }, primary_t);
     timed([&] { ceiling_primary_result = ceiling.trace(scene, camera, ceiling_primary_options); }, ceiling_primary_t);
-    timed([&] { render(scene, accel, camera, with_aovs, aov_film); }, aov_t);
+    timed([&] { render(scene, accel, camera, with_aovs, aov_film, &aov_stats); }, aov_t);
+    timed([&] { ceiling_aov_result = ceiling.trace(scene, camera, ceiling_aov_options); }, ceiling_aov_t);
     // CPU seconds do not show a speed-up: the scaling run is skipped then.
     if (!settings.cpu_time && f <= std::max(1, settings.frames / 2)) timed([&] { render(scene, accel, camera, one_thread, one_film); }, one_t);
   }
   // Apart from the timed traces (its counter reads cost time): how much of the ceiling is Embree's own work.
   CeilingOptions split_options = ceiling_options;
   split_options.time_embree = true;
-  std::vector<double> shares;
+  CeilingOptions split_aov_options = ceiling_aov_options;
+  split_aov_options.time_embree = true;
+  std::vector<double> shares, aov_shares;
+  ceiling.trace(scene, camera, ceiling_options);  // warm, like the timed traces (see above)
   for (int f = 0; f < std::max(1, std::min(settings.frames, 3)); ++f) {
-    shares.push_back(ceiling.trace(scene, camera, split_options).embree_share);
+    const CeilingResult any_hit = ceiling.trace(scene, camera, split_options);
+    const CeilingResult closest_hit = ceiling.trace(scene, camera, split_aov_options);
+    shares.push_back(any_hit.embree_share);
+    aov_shares.push_back(closest_hit.embree_share);
+    row.blocked_any_hit = any_hit.blocked_shadow_rays;
+    row.blocked_closest_hit = closest_hit.blocked_shadow_rays;
   }
   const double t_render = median(render_t), t_primary = median(primary_t), t_ceiling = median(ceiling_t);
   row.primary_rays = stats.primary_rays;
@@ -221,6 +241,13 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   row.ceiling_embree_share = median(shares);
   row.embree_ratio = row.ratio * row.ceiling_embree_share;
   row.aov_embree_ratio = row.aov_ratio * row.ceiling_embree_share;
+  const double t_aov_ceiling = median(ceiling_aov_t);
+  row.aov_ceiling_ms = 1e3 * t_aov_ceiling;
+  row.aov_ceiling_ratio = static_cast<double>(aov_stats.primary_rays + aov_stats.shadow_rays) / median(aov_t) /
+                          (static_cast<double>(ceiling_aov_result.primary_rays + ceiling_aov_result.shadow_rays) /
+                           t_aov_ceiling);
+  row.aov_ceiling_embree_share = median(aov_shares);
+  row.aov_ceiling_embree_ratio = row.aov_ceiling_ratio * row.aov_ceiling_embree_share;
   row.one_thread_ms = 1e3 * median(one_t);
   row.speedup = settings.cpu_time ? 0.0 : row.one_thread_ms / row.render_ms;
   if (settings.memory) measure_memory(spec, settings, row);
@@ -239,15 +266,17 @@ void print_table(const std::vector<Row>& rows, const Settings& settings) {
              settings.threads > 0 ? settings.threads : tbb::this_task_arena::max_concurrency(), settings.frames,
              settings.cpu_time ? ", timed in process CPU seconds (ms/frame = CPU ms)" : "");
   fmt::print("| scene | triangles | BVH build s | BVH MiB | ms/frame | Mrays/s | primary Mrays/s | shadow Mrays/s | "
-             "ceiling Mrays/s | render/ceiling | primary only: render/ceiling | all AOVs: ms | AOVs/ceiling | ceiling in Embree | render/Embree | AOVs/Embree | 1→2 threads | peak MiB | bytes/tri over baseline |\n");
-  fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+             "ceiling Mrays/s | render/ceiling | primary only: render/ceiling | all AOVs: ms | AOVs/ceiling | AOV ceiling: ms | "
+             "AOVs/AOV ceiling | ceiling in Embree | render/Embree | AOVs/Embree | AOVs/AOV-ceiling Embree | "
+             "1→2 threads | peak MiB | bytes/tri over baseline |\n");
+  fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Row& r : rows) {
     fmt::print("| {} | {} | {:.3f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | "
-               "{:.0f}% | {:.2f} | {:.2f} | {:.2f}× | {:.0f} | {:.0f} |\n",
+               "{:.1f} | {:.2f} | {:.0f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f}× | {:.0f} | {:.0f} |\n",
                r.label, si(r.triangles), r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays,
-               r.shadow_mrays, r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio,
-               100.0 * r.ceiling_embree_share, r.embree_ratio, r.aov_embree_ratio, r.speedup, r.peak_mib,
-               r.bytes_per_triangle);
+               r.shadow_mrays, r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.aov_ceiling_ms,
+               r.aov_ceiling_ratio, 100.0 * r.ceiling_embree_share, r.embree_ratio, r.aov_embree_ratio,
+               r.aov_ceiling_embree_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle);
   }
 }
 
@@ -261,12 +290,13 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
         "\"render_mrays\": {:.2f}, \"primary_mrays\": {:.2f}, \"shadow_mrays\": {:.2f}, \"ceiling_mrays\": {:.2f}, "
         "\"ceiling_ms\": {:.2f}, \"ceiling_primary_ms\": {:.2f}, \"primary_ms\": {:.2f}, "
         "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ms\": {:.2f}, \"aov_ratio\": {:.3f}, "
-        "\"ceiling_embree_share\": {:.3f}, \"embree_ratio\": {:.3f}, \"aov_embree_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, "
+        "\"ceiling_embree_share\": {:.3f}, \"embree_ratio\": {:.3f}, \"aov_embree_ratio\": {:.3f}, \"aov_ceiling_ms\": {:.2f}, \"aov_ceiling_ratio\": {:.3f}, "
+        "\"aov_ceiling_embree_share\": {:.3f}, \"aov_ceiling_embree_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, "
         "\"peak_mib\": {:.1f}, "
         "\"bytes_per_triangle\": {:.1f}, \"baseline_mib\": {:.1f}, \"scene_peak_mib\": {:.1f}, \"bvh_peak_mib\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
         r.ceiling_mrays, r.ceiling_ms, r.ceiling_primary_ms, r.primary_ms, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.ceiling_embree_share, r.embree_ratio, r.aov_embree_ratio,
-        r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
+        r.aov_ceiling_ms, r.aov_ceiling_ratio, r.aov_ceiling_embree_share, r.aov_ceiling_embree_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
         i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";
@@ -393,10 +423,17 @@ int main(int argc, char** argv) {
     }
     print_table(rows, settings);
     for (const Row& row : rows) {  // the split is a share of time: a bookkeeping slip shows up as 0 or above 1
-      if (!(row.ceiling_embree_share > 0.0 && row.ceiling_embree_share <= 1.0)) {
+      for (const double share : {row.ceiling_embree_share, row.aov_ceiling_embree_share}) {
+        if (!(share > 0.0 && share <= 1.0)) {
+          throw phongrt::Error("", "bench",
+                               fmt::format("{}: a ceiling's share of time in Embree came out {:.3f}", row.label, share));
+        }
+      }
+      // The same rays: a ray is blocked by any hit exactly when it has a nearest one.
+      if (row.blocked_any_hit != row.blocked_closest_hit) {
         throw phongrt::Error("", "bench",
-                             fmt::format("{}: the ceiling's share of time in Embree came out {:.3f}", row.label,
-                                         row.ceiling_embree_share));
+                             fmt::format("{}: {} shadow rays blocked by any-hit queries but {} by closest-hit ones",
+                                         row.label, row.blocked_any_hit, row.blocked_closest_hit));
       }
     }
     std::vector<LoadRow> loads;
