@@ -291,12 +291,14 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
         "\"ceiling_ms\": {:.2f}, \"ceiling_primary_ms\": {:.2f}, \"primary_ms\": {:.2f}, "
         "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ms\": {:.2f}, \"aov_ratio\": {:.3f}, "
         "\"ceiling_embree_share\": {:.3f}, \"embree_ratio\": {:.3f}, \"aov_embree_ratio\": {:.3f}, \"aov_ceiling_ms\": {:.2f}, \"aov_ceiling_ratio\": {:.3f}, "
-        "\"aov_ceiling_embree_share\": {:.3f}, \"aov_ceiling_embree_ratio\": {:.3f}, \"speedup_1_to_2\": {:.3f}, "
+        "\"aov_ceiling_embree_share\": {:.3f}, \"aov_ceiling_embree_ratio\": {:.3f}, \"blocked_shadow_rays\": {}, "
+        "\"speedup_1_to_2\": {:.3f}, "
         "\"peak_mib\": {:.1f}, "
         "\"bytes_per_triangle\": {:.1f}, \"baseline_mib\": {:.1f}, \"scene_peak_mib\": {:.1f}, \"bvh_peak_mib\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
         r.ceiling_mrays, r.ceiling_ms, r.ceiling_primary_ms, r.primary_ms, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.ceiling_embree_share, r.embree_ratio, r.aov_embree_ratio,
-        r.aov_ceiling_ms, r.aov_ceiling_ratio, r.aov_ceiling_embree_share, r.aov_ceiling_embree_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
+        r.aov_ceiling_ms, r.aov_ceiling_ratio, r.aov_ceiling_embree_share, r.aov_ceiling_embree_ratio, r.blocked_any_hit,
+        r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
         i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";
