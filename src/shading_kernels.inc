@@ -150,20 +150,41 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
       sample.distance[lane] = on ? distance : 0.0f;
     }
   };
+  // Which lanes the light is in front of (by the mode's normal, as seen from the hit); true if any.
+  const auto face = [&] {
+    const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
+    int32_t any = 0;
+    #pragma omp simd reduction(|:any)
+    for (int lane = 0; lane < lanes; ++lane) {
+      const float facing = normal[0][lane] * c.at_hit.to_light[0][lane] + normal[1][lane] * c.at_hit.to_light[1][lane] +
+                           normal[2][lane] * c.at_hit.to_light[2][lane];  // glm::dot
+      c.facing[lane] = (active[lane] != 0) & (facing > 0.0f);
+      any |= c.facing[lane];
+    }
+    return any != 0;
+  };
+  if (mode == ShadingMode::phong) {
+    // Phong evaluates the model at the hit itself, with the normal that decides facing. Where no lane faces the
+    // light (the far sides of the hall's pillars: about a third of its packets), the model's N·L ≤ 0 gives every
+    // lane no light (+0, given a finite light and material), so it is not evaluated.
+    sample_at(ev.position[0], c.at_hit);
+    if (face()) {
+      light_point<lanes>(0, 1, normalization, c.at_hit, ev.weight[0], ev.in[0], c.diffuse, c.specular);
+    } else {
+      for (int k = 0; k < 3; ++k) {
+        std::fill_n(c.diffuse[k], lanes, 0.0f);
+        std::fill_n(c.specular[k], lanes, 0.0f);
+      }
+    }
+    return;
+  }
   LightSampleLanes elsewhere;  // the light at a vertex or the centroid (gouraud, flat)
   for (int e = 0; e < ev.points; ++e) {
-    LightSampleLanes& sample = mode == ShadingMode::phong ? c.at_hit : elsewhere;  // phong: at the hit itself
-    sample_at(ev.position[e], sample);
-    light_point<lanes>(e, ev.points, normalization, sample, ev.weight[e], ev.in[e], c.diffuse, c.specular);
+    sample_at(ev.position[e], elsewhere);
+    light_point<lanes>(e, ev.points, normalization, elsewhere, ev.weight[e], ev.in[e], c.diffuse, c.specular);
   }
-  if (mode != ShadingMode::phong) sample_at(sp.position, c.at_hit);  // the light as seen from the hit itself
-  const float (*normal)[kMaxLanes] = mode == ShadingMode::flat ? sp.geometric_normal : sp.shading_normal;  // mode_normal
-  #pragma omp simd
-  for (int lane = 0; lane < lanes; ++lane) {
-    const float facing = normal[0][lane] * c.at_hit.to_light[0][lane] + normal[1][lane] * c.at_hit.to_light[1][lane] +
-                         normal[2][lane] * c.at_hit.to_light[2][lane];  // glm::dot
-    c.facing[lane] = (active[lane] != 0) & (facing > 0.0f);
-  }
+  sample_at(sp.position, c.at_hit);  // the light as seen from the hit itself
+  face();
 }
 
 void illuminate_kernel(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
@@ -405,9 +426,9 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
   // One light loop for every light type; one packet query per light and shadow sample.
   EvaluationLanes evaluations;
   float lifted[3][kMaxLanes], offset[kMaxLanes];  // where the lanes' shadow rays start (shadow_starts)
+  bool have_starts = false;  // found when a shadow ray is first cast: a packet facing no light casts none
   if (!scene.lights.empty()) {
     prepare_evaluations(W, active, surface, materials, context.viewer, options.mode, evaluations);
-    if (options.shadows) shadow_starts(surface, W, lifted, offset);
   }
   for (size_t l = 0; l < scene.lights.size(); ++l) {
     const Light& light = scene.lights[l];
@@ -458,7 +479,15 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           for (int lane = 0; lane < W; ++lane) u[lane] = active[lane] ? Vec2(su[lane], sv[lane]) : u[lane];
         }
         illuminate_lanes<W>(active, surface, evaluations, options.normalization, light, uniform, u, options.mode, c);
-        if (trace) {
+        int32_t any_facing = 0;
+        #pragma omp simd reduction(|:any_facing)
+        for (int lane = 0; lane < W; ++lane) any_facing |= c.facing[lane];
+        const bool cast = trace && any_facing != 0;  // a lane facing away casts nothing: its surface blocks the light
+        if (cast && !have_starts) {
+          shadow_starts(surface, W, lifted, offset);
+          have_starts = true;
+        }
+        if (cast) {
           // Shadow rays from the lanes that face the light and gain from it (or whose visibility is asked for),
           // every lane written: shadow_ray(position, shadow_ray_origin(lifted, offset, ng, to_light), at_hit).
           #pragma omp simd
@@ -524,10 +553,10 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         }
         // Facing away: the surface itself blocks the light. Traced: the ray decides.
         int32_t blocked[W] = {};
-        if (trace && context.find_occluders) {
+        if (cast && context.find_occluders) {
           #pragma omp simd
           for (int lane = 0; lane < W; ++lane) blocked[lane] = ((traced.lanes[lane] != 0) & rays.hit(lane)) ? -1 : 0;
-        } else if (trace) {
+        } else if (cast) {
           #pragma omp simd
           for (int lane = 0; lane < W; ++lane) blocked[lane] = ((traced.lanes[lane] != 0) & rays.occluded(lane)) ? -1 : 0;
         }
@@ -546,7 +575,7 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
         }
         if (context.find_occluders) {
           for (int lane = 0; lane < W; ++lane) {
-            if (!(trace && traced.lanes[lane] && rays.hit(lane))) continue;
+            if (!(cast && traced.lanes[lane] && rays.hit(lane))) continue;
             const float distance = rays.tfar[lane] * glm::length(rays.direction(lane));
             if (distance < r.occluder_distance[lane]) {
               r.occluder_distance[lane] = distance;
