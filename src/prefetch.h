@@ -6,19 +6,23 @@
 
 namespace phongrt {
 
-// Asks for the cache line holding `address` (no fault if it is not mapped), into every cache level (kLevel 0,
-// prefetcht0) or into L2 and below (kLevel 1, prefetcht1: lines that will be written a little later).
-template <int kLevel = 0>
+enum class PrefetchHint {
+  all_levels,    ///< prefetcht0: data to be read, kept in every cache level
+  non_temporal,  ///< prefetchnta: lines to be written once soon, kept out of the outer cache levels where the CPU
+                 ///< allows, so that they do not evict what is read again
+};
+
+// Asks for the cache line holding `address` (no fault if it is not mapped).
+template <PrefetchHint kHint = PrefetchHint::all_levels>
 inline void prefetch(const void* address) {
-  static_assert(kLevel == 0 || kLevel == 1);
 #if defined(__x86_64__) || defined(__i386__)
-  if constexpr (kLevel == 0) {
+  if constexpr (kHint == PrefetchHint::all_levels) {
     asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(address)));
   } else {
-    asm volatile("prefetcht1 %0" : : "m"(*static_cast<const char*>(address)));
+    asm volatile("prefetchnta %0" : : "m"(*static_cast<const char*>(address)));
   }
 #else
-  __builtin_prefetch(address, 0, kLevel == 0 ? 3 : 2);
+  __builtin_prefetch(address, 0, kHint == PrefetchHint::all_levels ? 3 : 0);
 #endif
 }
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The render loop's software prefetches are in the binary: the film's rows (prefetcht1, in prefetch_rows, or where
+# The render loop's software prefetches are in the binary: the film's rows (prefetchnta, in prefetch_rows, or where
 # the compiler inlined it) and the hit records' index rows (prefetcht0, in prefetch_index_rows<16> or the
 # trace_packet<16> that inlines it). g++ 12 had
 # silently dropped __builtin_prefetch from such loops (src/prefetch.h); nothing else would notice, since a missing
@@ -11,14 +11,14 @@ command -v objdump >/dev/null || { echo "skipped: no objdump (binutils)"; exit 7
 counts=$(objdump -d --no-show-raw-insn -C "$binary" | awk '
   /^[0-9a-f]+ <.*>:$/ { name = $0; next }
   /\tprefetcht0/ { t0[name]++ }
-  /\tprefetcht1/ { t1[name]++ }
+  /\tprefetchnta/ { nta[name]++ }
   END {
     for (f in t0) print "t0", t0[f], f
-    for (f in t1) print "t1", t1[f], f
+    for (f in nta) print "nta", nta[f], f
   }')
 failures=0
-if ! grep -q '^t1 .*<.*\(prefetch_rows\|prefetch_film_rows\|render_tile\)' <<<"$counts"; then
-  echo "FAIL: no prefetcht1 in prefetch_rows, prefetch_film_rows or render_tile: the film's rows are not prefetched"
+if ! grep -q '^nta .*<.*\(prefetch_rows\|prefetch_film_rows\|render_tile\)' <<<"$counts"; then
+  echo "FAIL: no prefetchnta in prefetch_rows, prefetch_film_rows or render_tile: the film's rows are not prefetched"
   failures=$((failures + 1))
 fi
 if ! grep -q '^t0 .*<.*\(prefetch_index_rows<16>\|trace_packet<16>\)' <<<"$counts"; then
