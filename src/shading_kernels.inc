@@ -127,9 +127,9 @@ void light_point(int e, int points, LobeNormalization normalization, const Light
 
 // One light's unshadowed contribution (sampled with u[lane]) for the active lanes of `lanes` (≤ kMaxLanes), into
 // `c` (inactive lanes hold zeros); `uniform` (optional) is the light's sample when it is the same from every
-// point (is_uniform).
+// point (is_uniform). True if any lane faces the light.
 template <int lanes>
-void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationLanes& ev,
+bool illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationLanes& ev,
                       LobeNormalization normalization, const Light& light, const LightSample* uniform, const Vec2* u,
                       ShadingMode mode, ContributionLanes& c) {
   // The light as seen from each lane's point `p`, into `sample`: every lane is written, inactive ones with zeros
@@ -168,7 +168,8 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
     // light (the far sides of the hall's pillars: about a third of its packets), the model's N·L ≤ 0 gives every
     // lane no light (+0, given a finite light and material), so it is not evaluated.
     sample_at(ev.position[0], c.at_hit);
-    if (face()) {
+    const bool any_facing = face();
+    if (any_facing) {
       light_point<lanes>(0, 1, normalization, c.at_hit, ev.weight[0], ev.in[0], c.diffuse, c.specular);
     } else {
       for (int k = 0; k < 3; ++k) {
@@ -176,7 +177,7 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
         std::fill_n(c.specular[k], lanes, 0.0f);
       }
     }
-    return;
+    return any_facing;
   }
   LightSampleLanes elsewhere;  // the light at a vertex or the centroid (gouraud, flat)
   for (int e = 0; e < ev.points; ++e) {
@@ -184,7 +185,7 @@ void illuminate_lanes(const int32_t* active, const SurfaceLanes& sp, EvaluationL
     light_point<lanes>(e, ev.points, normalization, elsewhere, ev.weight[e], ev.in[e], c.diffuse, c.specular);
   }
   sample_at(sp.position, c.at_hit);  // the light as seen from the hit itself
-  face();
+  return face();
 }
 
 void illuminate_kernel(const SurfacePoint& sp, const ReflectionParams& params, const Light& light, Vec2 u,
@@ -478,11 +479,9 @@ void shade_packet(const ShadingContext& context, const ShadingBatch<W>& batch, S
           sobol_owen_2d_lanes(W, index, keys, su, sv);
           for (int lane = 0; lane < W; ++lane) u[lane] = active[lane] ? Vec2(su[lane], sv[lane]) : u[lane];
         }
-        illuminate_lanes<W>(active, surface, evaluations, options.normalization, light, uniform, u, options.mode, c);
-        int32_t any_facing = 0;
-        #pragma omp simd reduction(|:any_facing)
-        for (int lane = 0; lane < W; ++lane) any_facing |= c.facing[lane];
-        const bool cast = trace && any_facing != 0;  // a lane facing away casts nothing: its surface blocks the light
+        const bool any_facing =
+            illuminate_lanes<W>(active, surface, evaluations, options.normalization, light, uniform, u, options.mode, c);
+        const bool cast = trace && any_facing;  // a lane facing away casts nothing: its surface blocks the light
         if (cast && !have_starts) {
           shadow_starts(surface, W, lifted, offset);
           have_starts = true;
