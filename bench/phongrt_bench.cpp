@@ -1,8 +1,9 @@
 // phongrt_bench — the benchmark suite (docs/performance.md). Per scene: BVH build time, Mrays/s of the
-// renderer against the bare-Embree ceiling on the same rays (render / ceiling), with all AOVs on, 1→2 thread
-// scaling, ms per frame, and peak resident memory per triangle (each scene measured in a child process).
-// Measurements of one scene are interleaved frame by frame, and medians are reported, because the machine
-// is shared and noisy. The largest real models in the shared scenes folder are measured like the procedural
+// renderer against the bare-Embree ceiling on the same rays (render / ceiling), with all AOVs on (also against
+// the ceiling of their closest-hit shadow queries), 1→2 thread scaling, ms per frame, and peak resident memory per
+// triangle (each scene measured in a child process). Measurements of one scene are interleaved frame by frame, each
+// timed frame after an untimed one of the same work, and medians are reported, because the machine is shared and
+// noisy. The largest real models in the shared scenes folder are measured like the procedural
 // scenes (file:PATH), and their glTF load throughput (parse + accessor decode, then BVH build) is timed. `--smoke`
 // runs everything tiny, for the test suite.
 #include "bench_scenes.h"
