@@ -7,6 +7,182 @@ namespace phongrt {
 namespace {
 namespace PHONGRT_KERNELS {
 
+// The block writers below (the film's and the tile sums' stores of a whole 4×4 block) are SSE2 intrinsics, compiled
+// here once per instruction set: in the AVX-512 kernels the same operations come out VEX-encoded, three-operand,
+// without the register copies of the baseline form. Compiled once, for the baseline, they had made every all-AOV
+// frame 1–4% slower (docs/performance.md, thirty-second session).
+
+// Four lanes' (x, y, z), one register per component, as the twelve floats of four Vec3 in a row (SSE2 shuffles).
+void interleave_vec3x4(__m128 x, __m128 y, __m128 z, __m128 (&out)[3]) {
+  const __m128 xy_low = _mm_unpacklo_ps(x, y), xy_high = _mm_unpackhi_ps(x, y);  // x0 y0 x1 y1, x2 y2 x3 y3
+  const __m128 z0x1 = _mm_shuffle_ps(z, x, _MM_SHUFFLE(1, 1, 0, 0));              // z0 z0 x1 x1
+  const __m128 y1z1 = _mm_shuffle_ps(y, z, _MM_SHUFFLE(1, 1, 1, 1));              // y1 y1 z1 z1
+  const __m128 z2x3 = _mm_shuffle_ps(z, xy_high, _MM_SHUFFLE(3, 2, 3, 2));        // z2 z3 x3 y3
+  out[0] = _mm_shuffle_ps(xy_low, z0x1, _MM_SHUFFLE(2, 0, 1, 0));                 // x0 y0 z0 x1
+  out[1] = _mm_shuffle_ps(y1z1, xy_high, _MM_SHUFFLE(1, 0, 2, 0));                // y1 z1 x2 y2
+  out[2] = _mm_shuffle_ps(z2x3, z2x3, _MM_SHUFFLE(1, 3, 2, 0));                   // z2 x3 y3 z3
+}
+
+// on ? a : b, lane by lane, exactly (SSE2).
+__m128 select_ps(__m128 on, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(on, a), _mm_andnot_ps(on, b)); }
+
+// add_block_sums of a block that hit nothing, without reading a shaded batch: what its selects give every lane. The
+// beauty adds the background at coverage 0; the other layers keep their sums, which at one sample (`Fresh`) are
+// the zeros (and no occluder) that the film's pixels are written with.
+template <int W, bool Fresh>
+void add_sky_block_sums(const BlockLayers& to, size_t corner, Color background, size_t lights) {
+  constexpr int BW = 4;
+  const __m128 zero = _mm_setzero_ps(), sky = _mm_setr_ps(background.r, background.g, background.b, 0.0f);
+  const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
+  for (int r = 0; r < W / BW; ++r) {
+    const size_t p = corner + static_cast<size_t>(r) * to.row;
+    float* beauty = to.beauty + 4 * p;
+    for (int j = 0; j < BW; ++j) {
+      _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(Fresh ? zero : _mm_loadu_ps(beauty + 4 * j), sky));
+    }
+    if constexpr (Fresh) {
+      const auto clear = [&](float* layer, size_t offset) {
+        if (!layer) return;
+        float* row = layer + 3 * (offset + p);
+        for (int i = 0; i < 3; ++i) _mm_storeu_ps(row + 4 * i, zero);
+      };
+      clear(to.ambient, 0);
+      clear(to.emission, 0);
+      clear(to.albedo, 0);
+      for (size_t l = 0; l < lights; ++l) {
+        clear(to.light_diffuse, l * to.light);
+        clear(to.light_specular, l * to.light);
+        if (to.light_visibility) _mm_storeu_ps(to.light_visibility + l * to.light + p, zero);
+        if (to.light_occluder) {
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(to.light_occluder + l * to.light + p), none);
+        }
+      }
+    }
+  }
+}
+
+// The samples of a packet whose lanes are a whole block of pixels (lane 4r + j is pixel `corner` + r rows + j of
+// `to`): the beauty, and the ambient, emission, albedo and per-light layers where `to` has them, a row of four
+// pixels per operation (SSE2). The same operations as lane by lane: sum + (hit ? colour : background) for the
+// beauty, sum + value where a lane hit for the others, and the nearer occluder. `Fresh`: `to` is the film at one
+// sample per pixel, and each pixel's sum starts from what the tile's cleared sums hold (0, no occluder): 0 + value
+// is the sum, and its average (× 1) is exactly that.
+template <int W, bool Fresh>
+void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& shaded, const int32_t* covered,
+                    Color background, size_t lights) {
+  constexpr int BW = 4;
+  const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+  const auto sum_of = [&](const float* at) { return Fresh ? zero : _mm_loadu_ps(at); };
+  int32_t any = 0;
+  for (int lane = 0; lane < W; ++lane) any |= covered[lane];
+  if (!any) return add_sky_block_sums<W, Fresh>(to, corner, background, lights);
+  for (int r = 0; r < W / BW; ++r) {
+    const size_t p = corner + static_cast<size_t>(r) * to.row;
+    const int lane = BW * r;
+    const __m128 on = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane)));
+    __m128 c[4];
+    for (int k = 0; k < 3; ++k) c[k] = select_ps(on, _mm_loadu_ps(shaded.color[k] + lane), _mm_set1_ps(background[k]));
+    c[3] = select_ps(on, one, zero);
+    _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now c[j] is pixel j's (R, G, B, coverage)
+    float* beauty = to.beauty + 4 * p;
+    for (int j = 0; j < BW; ++j) _mm_storeu_ps(beauty + 4 * j, _mm_add_ps(sum_of(beauty + 4 * j), c[j]));
+    __m128 mask[3];
+    interleave_vec3x4(on, on, on, mask);
+    const auto add = [&](float* layer, const float (&v)[3][W], size_t offset) {
+      if (!layer) return;
+      __m128 value[3];
+      interleave_vec3x4(_mm_loadu_ps(v[0] + lane), _mm_loadu_ps(v[1] + lane), _mm_loadu_ps(v[2] + lane), value);
+      float* sum = layer + 3 * (offset + p);
+      for (int i = 0; i < 3; ++i) {
+        const __m128 before = sum_of(sum + 4 * i);
+        _mm_storeu_ps(sum + 4 * i, select_ps(mask[i], _mm_add_ps(before, value[i]), before));
+      }
+    };
+    add(to.ambient, shaded.ambient, 0);
+    add(to.emission, shaded.emission, 0);
+    add(to.albedo, shaded.albedo, 0);
+    for (size_t l = 0; shaded.lights && l < lights; ++l) {
+      const LightLanes<W>& light = shaded.lights[l];
+      const size_t at = l * to.light + p;
+      add(to.light_diffuse, light.diffuse, l * to.light);
+      add(to.light_specular, light.specular, l * to.light);
+      if (to.light_visibility) {
+        float* sum = to.light_visibility + at;
+        const __m128 before = sum_of(sum);
+        _mm_storeu_ps(sum, select_ps(on, _mm_add_ps(before, _mm_loadu_ps(light.visibility + lane)), before));
+      }
+      if (to.light_occluder) {  // hit, blocked, and nearer than the pixel's nearest so far
+        auto* occluder = reinterpret_cast<__m128i*>(to.light_occluder + at);
+        const __m128 distance = _mm_loadu_ps(light.occluder_distance + lane);
+        const __m128 before = Fresh ? _mm_set1_ps(kInfinity) : _mm_loadu_ps(to.occluder_distance + at);
+        const __m128i id = _mm_loadu_si128(reinterpret_cast<const __m128i*>(light.occluder + lane));
+        const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
+        const __m128 blocked = _mm_castsi128_ps(_mm_andnot_si128(_mm_cmpeq_epi32(id, none), _mm_set1_epi32(-1)));
+        const __m128 nearer = _mm_and_ps(_mm_and_ps(on, blocked), _mm_cmplt_ps(distance, before));
+        if constexpr (!Fresh) _mm_storeu_ps(to.occluder_distance + at, select_ps(nearer, distance, before));
+        const __m128 before_id = Fresh ? _mm_castsi128_ps(none) : _mm_castsi128_ps(_mm_loadu_si128(occluder));
+        _mm_storeu_si128(occluder, _mm_castps_si128(select_ps(nearer, _mm_castsi128_ps(id), before_id)));
+      }
+    }
+  }
+}
+
+// The data AOVs of a packet whose lanes are a whole block of pixels (lane 4r + j is the film pixel `corner` + r rows
+// + j), a row of four pixels per store: lanes that hit nothing get what the lane-by-lane path gives them (zero
+// normal and position, infinite depth, no ids). With several samples per pixel (`offset` not null) a lane writes
+// only where its sample is the nearest to its pixel's centre so far, tracked in the tile's `centre` distances
+// (lane 4r + j at centre[r · tile_w + j]); at one sample each lane is its pixel's only sample.
+template <int W>
+void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth,
+                      const Vec2* offset, float* centre, size_t tile_w) {
+  constexpr int BW = 4;
+  const AovSet aovs = film.aovs;
+  const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128 half = _mm_set1_ps(0.5f), all = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  const __m128i none = _mm_set1_epi32(static_cast<int>(kNoId));
+  for (int r = 0; r < W / BW; ++r) {
+    const size_t p = corner + static_cast<size_t>(r) * film.width;
+    const int lane = BW * r;
+    __m128 take = all;
+    if (offset) {  // glm::length(offset - 0.5): the same operations
+      const float* o = &offset[lane].x;
+      const __m128 low = _mm_loadu_ps(o), high = _mm_loadu_ps(o + 4);
+      const __m128 dx = _mm_sub_ps(_mm_shuffle_ps(low, high, _MM_SHUFFLE(2, 0, 2, 0)), half);
+      const __m128 dy = _mm_sub_ps(_mm_shuffle_ps(low, high, _MM_SHUFFLE(3, 1, 3, 1)), half);
+      const __m128 d = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)));
+      float* nearest = centre + static_cast<size_t>(r) * tile_w;
+      const __m128 before = _mm_loadu_ps(nearest);
+      take = _mm_cmplt_ps(d, before);
+      _mm_storeu_ps(nearest, select_ps(take, d, before));
+      if (_mm_movemask_ps(take) == 0) continue;
+    }
+    const __m128 on = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(covered + lane)));
+    const auto pick = [&](const float* v, __m128 otherwise) { return select_ps(on, _mm_loadu_ps(v + lane), otherwise); };
+    const auto vec3 = [&](FilmLayer<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
+      __m128 value[3], mask[3];
+      interleave_vec3x4(pick(v[0], zero), pick(v[1], zero), pick(v[2], zero), value);
+      interleave_vec3x4(take, take, take, mask);
+      float* out = &layer[p].x;
+      for (int i = 0; i < 3; ++i) {
+        _mm_storeu_ps(out + 4 * i, offset ? select_ps(mask[i], value[i], _mm_loadu_ps(out + 4 * i)) : value[i]);
+      }
+    };
+    const auto scalar = [&](float* out, __m128 value) {
+      _mm_storeu_ps(out, offset ? select_ps(take, value, _mm_loadu_ps(out)) : value);
+    };
+    const auto id = [&](FilmLayer<uint32_t>& layer, const uint32_t* v) {
+      const __m128 ids = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + lane)));
+      scalar(reinterpret_cast<float*>(&layer[p]), select_ps(on, ids, _mm_castsi128_ps(none)));
+    };
+    if (aovs.has(Aov::normal)) vec3(film.normal, s.shading_normal);
+    if (aovs.has(Aov::position)) vec3(film.position, s.position);
+    if (aovs.has(Aov::depth)) scalar(&film.depth[p], pick(depth, far));
+    if (aovs.has(Aov::object_id)) id(film.object_id, s.object);
+    if (aovs.has(Aov::primitive_id)) id(film.primitive_id, s.primitive);
+    if (aovs.has(Aov::material_id)) id(film.material_id, s.material);
+  }
+}
+
 // One packet's camera samples and what they hit: what tracing hands to shading.
 template <int W>
 struct TracedPacket {
