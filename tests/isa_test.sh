@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The render kernels' instruction sets give the same bits: renders (every shading mode, reflection model and
-# profile, area lights, spot cones, an orthographic camera, 4 spp with every AOV, ambient occlusion) and a sun
+# profile, area lights, spot cones, an orthographic camera, 1 and 4 spp with every AOV, ambient occlusion) and a sun
 # study with frames and its map, made with the AVX-512 kernels and with PHONGRT_ISA=baseline, compared byte for
 # byte. Skipped (exit 77) where the CPU has no AVX-512: there is only one form to run.
 set -u
@@ -37,15 +37,19 @@ both() {  # both NAME OUTPUT-SUFFIX ARGS...: runs the command in both forms, com
 size=(--width 64 --height 48)
 render_both() {  # render_both SCENE OPTIONS...
   local scene=$1; shift
-  local tag="${scene}_$(echo "$*" | tr -c 'a-z0-9' '_')"
+  local tag="${scene}_${size[1]}x${size[3]}_$(echo "$*" | tr -c 'a-z0-9' '_')"
   both "$tag" .exr render "$scenes/$scene.json" "${size[@]}" "$@" -o @OUT@
 }
 for opts in "--shading phong" "--shading gouraud" "--shading flat" "--model phong" "--profile three" \
-            "--profile khr --ao-samples 2" "--spp 4 --aov all"; do
+            "--profile khr --ao-samples 2" "--spp 4 --aov all" "--aov all"; do
   # shellcheck disable=SC2086
   render_both default $opts
 done
 render_both cornell-box --spp 4 --aov all
+render_both cornell-box --aov all
+size=(--width 70 --height 50)  # tiles at the right and bottom edges that are not whole blocks
+render_both default --aov all
+size=(--width 64 --height 48)
 render_both area-light-soft-shadows --shading phong
 render_both area-light-soft-shadows --shading gouraud --spp 2
 render_both spot-light-cone --profile three
