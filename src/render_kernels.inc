@@ -38,25 +38,28 @@ __m512 vec4_row(__m512 r, __m512 g, __m512 b, __m512 a) {
   return _mm512_mask_blend_ps(0xCCCC, _mm512_permutex2var_ps(r, rg, g), _mm512_permutex2var_ps(b, ba, a));
 }
 
-// add_block_sums<16, true> where the film has no layer but the beauty (every render without AOVs), in AVX-512: the
-// same operations (0 + (hit ? colour : background), coverage 1 or 0) on all sixteen lanes at once, and a pixel row
-// of four (R, G, B, coverage), one cache line, per store. Measured (docs/performance.md, thirty-second session):
-// frames without AOVs 1-3% faster than the SSE2 form's sixteen 16-byte stores. The other layers keep the SSE2 form:
-// written this way too (a Vec3 layer's row as a 32- and a 16-byte store) the all-AOV frames of the Duck and
-// SheenCloth came out 4% slower, and with masked 48-byte stores 10-18% slower.
-inline void add_fresh_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded, const int32_t* covered,
-                                Color background) {
+// add_block_sums<16, Fresh> where the film has no layer but the beauty (every render without AOVs), in AVX-512: the
+// same operations (sum + (hit ? colour : background), coverage 1 or 0; at one sample the sum is 0) on all sixteen
+// lanes at once, and a pixel row of four (R, G, B, coverage), one cache line, per store. Measured
+// (docs/performance.md, thirty-second session): frames without AOVs 1-3% faster than the SSE2 form's sixteen
+// 16-byte stores. The other layers keep the SSE2 form: written this way too (a Vec3 layer's row as a 32- and a
+// 16-byte store) the all-AOV frames of the Duck and SheenCloth came out 4% slower, and with masked 48-byte stores
+// 10-18% slower.
+template <bool Fresh>
+void add_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded, const int32_t* covered,
+                   Color background) {
   const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
   const __m512 zero = _mm512_setzero_ps();
   __m512 c[3];
-  for (int k = 0; k < 3; ++k) {
-    c[k] = _mm512_add_ps(zero, _mm512_mask_loadu_ps(_mm512_set1_ps(background[k]), on, shaded.color[k]));
-  }
-  const __m512 coverage = _mm512_add_ps(zero, _mm512_mask_blend_ps(on, zero, _mm512_set1_ps(1.0f)));
-  _mm512_storeu_ps(beauty, vec4_row<0>(c[0], c[1], c[2], coverage));
-  _mm512_storeu_ps(beauty + 4 * row, vec4_row<1>(c[0], c[1], c[2], coverage));
-  _mm512_storeu_ps(beauty + 8 * row, vec4_row<2>(c[0], c[1], c[2], coverage));
-  _mm512_storeu_ps(beauty + 12 * row, vec4_row<3>(c[0], c[1], c[2], coverage));
+  for (int k = 0; k < 3; ++k) c[k] = _mm512_mask_loadu_ps(_mm512_set1_ps(background[k]), on, shaded.color[k]);
+  const __m512 coverage = _mm512_mask_blend_ps(on, zero, _mm512_set1_ps(1.0f));
+  const auto add = [&](float* at, __m512 value) {
+    _mm512_storeu_ps(at, _mm512_add_ps(Fresh ? zero : _mm512_loadu_ps(at), value));
+  };
+  add(beauty, vec4_row<0>(c[0], c[1], c[2], coverage));
+  add(beauty + 4 * row, vec4_row<1>(c[0], c[1], c[2], coverage));
+  add(beauty + 8 * row, vec4_row<2>(c[0], c[1], c[2], coverage));
+  add(beauty + 12 * row, vec4_row<3>(c[0], c[1], c[2], coverage));
 }
 #endif
 
@@ -105,9 +108,9 @@ template <int W, bool Fresh>
 void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& shaded, const int32_t* covered,
                     Color background, size_t lights) {
 #if PHONGRT_KERNELS_AVX512
-  if constexpr (W == 16 && Fresh) {
+  if constexpr (W == 16) {
     const bool beauty_only = !to.ambient && !to.emission && !to.albedo && lights == 0;
-    if (beauty_only) return add_fresh_beauty_16(to.beauty + 4 * corner, to.row, shaded, covered, background);
+    if (beauty_only) return add_beauty_16<Fresh>(to.beauty + 4 * corner, to.row, shaded, covered, background);
   }
 #endif
   constexpr int BW = 4;
