@@ -10,7 +10,8 @@ namespace PHONGRT_KERNELS {
 // The block writers below (the film's and the tile sums' stores of a whole 4×4 block) are SSE2 intrinsics, compiled
 // here once per instruction set: in the AVX-512 kernels the same operations come out VEX-encoded, three-operand,
 // without the register copies of the baseline form. Compiled once, for the baseline, they had made every all-AOV
-// frame 1–4% slower (docs/performance.md, thirty-second session).
+// frame 1–4% slower (docs/performance.md, thirty-second session). A block with the beauty alone has an AVX-512 form
+// of its own (add_beauty_16).
 
 // Four lanes' (x, y, z), one register per component, as the twelve floats of four Vec3 in a row (SSE2 shuffles).
 void interleave_vec3x4(__m128 x, __m128 y, __m128 z, __m128 (&out)[3]) {
