@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <type_traits>
 
@@ -23,6 +25,26 @@ namespace phongrt {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Calls f(layer, count) for every layer member of Film (a pointer to it) with the count of its per-pixel planes:
+// one per light for the per-light layers, else one. A layer the film lacks is an empty vector.
+template <typename F>
+void for_each_layer(const Film& film, F&& f) {
+  f(&Film::beauty, size_t{1});
+  f(&Film::ambient, size_t{1}), f(&Film::emission, size_t{1}), f(&Film::normal, size_t{1});
+  f(&Film::position, size_t{1}), f(&Film::albedo, size_t{1}), f(&Film::depth, size_t{1});
+  f(&Film::object_id, size_t{1}), f(&Film::primitive_id, size_t{1}), f(&Film::material_id, size_t{1});
+  f(&Film::light_diffuse, film.light_count), f(&Film::light_specular, film.light_count);
+  f(&Film::light_visibility, film.light_count), f(&Film::light_occluder, film.light_count);
+}
+
+// One plane of a film layer (one light's, for the per-light layers) and the same plane of the tile kernel's stage:
+// where each starts, and the bytes of one pixel's value.
+struct StagedPlane {
+  char* film;
+  const char* stage;
+  size_t value_bytes;
+};
 
 // Per-thread scratch memory, allocated once per render and reused for every tile: the tile's sample sums,
 // written to the film once per tile (each film pixel is written exactly once, so films need no clearing).
@@ -33,10 +55,16 @@ struct Scratch {
   std::vector<float> light_visibility, occluder_distance;
   std::vector<uint32_t> light_occluder;
   std::vector<float> centre_distance;      // per tile pixel: distance of its data sample to the centre
+  Film stage;  // one block row of a tile (tile × 4 pixels), every layer: see render_tile
+  std::vector<StagedPlane> planes;  // the stage's planes and the film's
   std::vector<LightLanes<8>> light_lanes_8;    // [light]: shade_packet's per-light results, packets of 8
   std::vector<LightLanes<16>> light_lanes_16;  // the same, packets of 16
   uint64_t primary_rays = 0, shadow_rays = 0;
   size_t tiles = 0;  // tiles this thread rendered (the shared count is kept only for a progress callback)
+
+  Scratch() = default;
+  Scratch(Scratch&&) = default;  // keeps the buffers, so `planes` still points into `stage`
+  Scratch(const Scratch&) = delete;  // would not
 
   template <int W>
   std::vector<LightLanes<W>>& light_lanes() {
@@ -48,7 +76,9 @@ struct Scratch {
   }
 };
 
-Scratch make_scratch(const AovSet& aovs, size_t lights, int tile) {
+Scratch make_scratch(Film& film, int tile) {
+  const AovSet aovs = film.aovs;
+  const size_t lights = film.light_count;
   const size_t n = static_cast<size_t>(tile) * tile;
   Scratch s;
   s.beauty.resize(n);
@@ -63,6 +93,18 @@ Scratch make_scratch(const AovSet& aovs, size_t lights, int tile) {
     s.occluder_distance.resize(n * lights);
   }
   s.centre_distance.resize(n);
+  if (aovs.bits != AovSet{}.bits) {
+    s.stage = make_film(tile, 4, aovs, lights);
+    for_each_layer(film, [&](auto layer, size_t count) {
+      auto& to = film.*layer;
+      const auto& from = s.stage.*layer;
+      const size_t planes = to.empty() ? 0 : count;
+      for (size_t l = 0; l < planes; ++l) {
+        s.planes.push_back({reinterpret_cast<char*>(&to[l * film.pixel_count()]),
+                            reinterpret_cast<const char*>(&from[l * s.stage.pixel_count()]), sizeof(to[0])});
+      }
+    });
+  }
   if (aovs.any_per_light()) {  // value-initialised: the block sums read the entries of lanes that hit nothing
     s.light_lanes_8.resize(lights);
     s.light_lanes_16.resize(lights);
@@ -143,15 +185,9 @@ void prefetch_rows(const std::vector<T, A>& layer, size_t layers, size_t pixels,
 
 void prefetch_film_rows(const Film& film, int x0, int x1, int ya, int yb) {
   const size_t pixels = film.pixel_count(), width = static_cast<size_t>(film.width);
-  const auto rows = [&](const auto& layer, size_t layers = 1) {
-    prefetch_rows(layer, layers, pixels, width, x0, x1, ya, yb);
-  };
-  rows(film.beauty);
-  rows(film.ambient), rows(film.emission), rows(film.normal), rows(film.position), rows(film.albedo);
-  rows(film.depth);
-  rows(film.object_id), rows(film.primitive_id), rows(film.material_id);
-  rows(film.light_diffuse, film.light_count), rows(film.light_specular, film.light_count);
-  rows(film.light_visibility, film.light_count), rows(film.light_occluder, film.light_count);
+  for_each_layer(film, [&](auto layer, size_t count) {
+    prefetch_rows(film.*layer, count, pixels, width, x0, x1, ya, yb);
+  });
 }
 
 // Where the samples of a whole block go, as pointers to the first pixel's floats (or ids) of each layer, null where
@@ -283,7 +319,7 @@ void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, con
   const size_t tiles_total = static_cast<size_t>(tiles_x) * tiles_y;
 
   tbb::enumerable_thread_specific<Scratch> scratch(
-      [&] { return make_scratch(film->aovs, scene.lights.size(), tile); });
+      [&] { return make_scratch(*film, tile); });
   std::atomic<size_t> tiles_done{0};
   std::mutex progress_mutex;
   auto last_report = start;

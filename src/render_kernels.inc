@@ -227,6 +227,40 @@ void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const in
   }
 }
 
+// Copies `bytes` from `from` to `to`, the whole cache lines of `to` by non-temporal stores: they go to memory without
+// the line being read first and without passing through the caches. The partial lines at either end, whose other
+// bytes the tile beside writes, by ordinary stores. Before anyone reads `to`, the writer fences (_mm_sfence).
+[[gnu::always_inline]] inline void stream_bytes(void* to, const void* from, size_t bytes) {
+  // Film layers are arrays of 4-byte values, so both ends lie on 4 bytes; the ends go 4 bytes at a time.
+  constexpr uintptr_t kLine = 64;
+  const auto out = reinterpret_cast<uintptr_t>(to), end = out + bytes;
+  const uintptr_t first = std::min(end, (out + kLine - 1) & ~(kLine - 1));
+  const uintptr_t last = std::max(first, end & ~(kLine - 1));
+  const auto* in = static_cast<const uint32_t*>(from);
+  for (auto* o = reinterpret_cast<uint32_t*>(out); o != reinterpret_cast<uint32_t*>(first); ++o) *o = *in++;
+  for (uintptr_t line = first; line < last; line += kLine, in += kLine / 4) {
+#if PHONGRT_KERNELS_AVX512
+    _mm512_stream_ps(reinterpret_cast<float*>(line), _mm512_loadu_ps(in));
+#else
+    for (int i = 0; i < 4; ++i) {
+      _mm_stream_ps(reinterpret_cast<float*>(line) + 4 * i, _mm_loadu_ps(reinterpret_cast<const float*>(in) + 4 * i));
+    }
+#endif
+  }
+  for (auto* o = reinterpret_cast<uint32_t*>(last); o != reinterpret_cast<uint32_t*>(end); ++o) *o = *in++;
+}
+
+// Rows [0, rows) × pixels [0, width) of the scratch's stage, every layer, into the film's rows from y, pixels from
+// x0, by stream_bytes.
+void stream_block_row(const Scratch& scratch, const Film& film, int x0, int y, int width, int rows) {
+  for (const StagedPlane& plane : scratch.planes) {
+    for (int r = 0; r < rows; ++r) {
+      stream_bytes(plane.film + film.index(x0, y + r) * plane.value_bytes,
+                   plane.stage + scratch.stage.index(0, r) * plane.value_bytes, width * plane.value_bytes);
+    }
+  }
+}
+
 // One packet's camera samples and what they hit: what tracing hands to shading.
 template <int W>
 struct TracedPacket {
@@ -377,7 +411,14 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   // At one sample per pixel a tile of whole blocks writes its samples straight into the film: it has no sums to
   // clear, add to and average.
   const bool direct = spp == 1 && tile_w % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
-  const BlockLayers sums = direct ? film_layers(film) : scratch_layers(scratch, tile_w);
+  // With layers besides the beauty, such a tile writes each block row into the scratch's stage (a block row of every
+  // layer, which stays in L1), and streams it out to the film once the row is done: whole cache lines by
+  // non-temporal stores, so the film's lines are neither read first nor pass through the caches. Measured
+  // (docs/performance.md, thirty-third session): all-AOV frames at 1920×1080 on two threads 7-11% faster than with
+  // each block's stores going straight to the film behind a prefetch of its lines.
+  const bool staged = direct && layers;
+  Film& stage = scratch.stage;
+  const BlockLayers sums = staged ? film_layers(stage) : direct ? film_layers(film) : scratch_layers(scratch, tile_w);
 
   // Clear the tile's sums.
   if (!direct) {
@@ -418,7 +459,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
 
   // The film's lines are prefetched where a sample writes layers besides the beauty; the beauty alone is one stream,
   // which the hardware's prefetcher follows (prefetching it too made the Duck's frames 3% slower).
-  const bool prefetch_film = !job.record && layers;
+  const bool prefetch_film = !job.record && layers && !staged;
   if (prefetch_film) prefetch_film_rows(film, x0, x1, y0, std::min(y0 + BH, y1));
   for (int k = 0; k < packets; ++k) {
     const int g = k % kGroup;  // packet k in its group
@@ -478,16 +519,17 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     const int bx = static_cast<int>(t.pixel_x[0]), by = static_cast<int>(t.pixel_y[0]);  // the block's corner
     if (bx + BW <= x1 && by + BH <= y1) {
       const size_t corner = static_cast<size_t>(by - y0) * tile_w + (bx - x0);  // in the tile
+      const size_t at = staged ? static_cast<size_t>(bx - x0) : film.index(bx, by);  // in the film or the stage
       if (direct) {
-        add_block_sums<W, true>(sums, film.index(bx, by), shaded, batch.active.lanes, job.background,
-                                per_light ? lights : 0);
+        add_block_sums<W, true>(sums, at, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
       } else {
         add_block_sums<W, false>(sums, corner, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
       }
       if (data_aovs) {
-        write_data_block<W>(film, film.index(bx, by), batch.surface, batch.active.lanes, depth,
+        write_data_block<W>(staged ? stage : film, at, batch.surface, batch.active.lanes, depth,
                             spp == 1 ? nullptr : offset, scratch.centre_distance.data() + corner, tile_w);
       }
+      if (staged && bx + BW == x1) stream_block_row(scratch, film, x0, by, tile_w, BH);
       continue;
     }
     for (int lane = 0; lane < W; ++lane) {
@@ -536,6 +578,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
   }
 
+  if (staged) _mm_sfence();  // the streamed lines are in memory before the tile is reported done
   if (job.record || direct) return;
 
   // Sums → averages, into the film: row by row, layer by layer.

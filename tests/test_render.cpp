@@ -274,9 +274,11 @@ TEST(Render, ImagesAreBitIdenticalForAnyThreadCount) {
 
 TEST(Render, TilesWrittenStraightToTheFilmMatchTilesAveragedFromSums) {
   // At one sample per pixel a tile made of whole blocks of pixels (4×4 for packets of 16, 4×2 for 8) writes its
-  // samples straight into the film; any other tile adds them to its sums and averages those into the film. Every
-  // layer must get the same bits either way. Tiles of 16 at 96×64 are all written straight; at 98×66 the tiles at
-  // the right and bottom edges (2 pixels wide or tall) take the sums; tiles of 13 never divide into blocks.
+  // samples straight into the film (with AOVs, a block row at a time, streamed out of a stage); any other tile adds
+  // them to its sums and averages those into the film. Every layer must get the same bits either way. Tiles of 16
+  // at 96×64 are all written straight, each row of a layer in whole cache lines; at 98×66 the film's rows start
+  // inside a line, and the tiles at the right and bottom edges (2 pixels wide or tall) take the sums; tiles of 12
+  // start inside a line in every layer; tiles of 13 never divide into blocks.
   const Scene scene = make_default_scene();
   const Accel accel(scene);
   for (const int packet_width : {8, 16}) {
@@ -284,11 +286,16 @@ TEST(Render, TilesWrittenStraightToTheFilmMatchTilesAveragedFromSums) {
       RenderOptions options = small_options(w, h);
       options.aovs = AovSet::all();
       options.packet_width = packet_width;
-      options.tile_size = 16;
-      const Film straight = render(scene, accel, scene.cameras[0], options);
       options.tile_size = 13;
       const Film summed = render(scene, accel, scene.cameras[0], options);
-      EXPECT_EQ(test::first_difference(straight, summed), "") << "packets of " << packet_width << ", " << w << "x" << h;
+      for (const int tile : {16, 12}) {
+        options.tile_size = tile;
+        const Film straight = render(scene, accel, scene.cameras[0], options);
+        EXPECT_EQ(test::first_difference(straight, summed), "")
+            << "packets of " << packet_width << ", " << w << "x" << h << ", tiles of " << tile;
+      }
+      options.tile_size = 16;
+      const Film straight = render(scene, accel, scene.cameras[0], options);
       // What the comparison covers: sky and surfaces, and shadows cast by other objects.
       const auto sky = std::count_if(straight.beauty.begin(), straight.beauty.end(), [](Vec4 p) { return p.a == 0.0f; });
       EXPECT_GT(sky, 0);
