@@ -6,23 +6,13 @@
 
 namespace phongrt {
 
-enum class PrefetchHint {
-  all_levels,    ///< prefetcht0: data to be read, kept in every cache level
-  non_temporal,  ///< prefetchnta: lines to be written once soon, kept out of the outer cache levels where the CPU
-                 ///< allows, so that they do not evict what is read again
-};
-
-// Asks for the cache line holding `address` (no fault if it is not mapped).
-template <PrefetchHint kHint = PrefetchHint::all_levels>
+// Asks for the cache line holding `address` into every cache level, to be read (prefetcht0; no fault if it is not
+// mapped).
 inline void prefetch(const void* address) {
 #if defined(__x86_64__) || defined(__i386__)
-  if constexpr (kHint == PrefetchHint::all_levels) {
-    asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(address)));
-  } else {
-    asm volatile("prefetchnta %0" : : "m"(*static_cast<const char*>(address)));
-  }
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(address)));
 #else
-  __builtin_prefetch(address, 0, kHint == PrefetchHint::all_levels ? 3 : 0);
+  __builtin_prefetch(address, 0, 3);
 #endif
 }
 

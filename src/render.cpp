@@ -46,17 +46,15 @@ struct StagedPlane {
   size_t value_bytes;
 };
 
-// Per-thread scratch memory, allocated once per render and reused for every tile: the tile's sample sums,
-// written to the film once per tile (each film pixel is written exactly once, so films need no clearing).
+// Per-thread scratch memory, allocated once per render and reused for every tile. The stage is a tile's own film,
+// every layer, tile × tile pixels (row stride `tile` for any tile width): its sample sums, averaged in place, or at
+// one sample its values; the tile kernel streams it out to the frame's film (each film pixel is written exactly
+// once, so films need no clearing).
 struct Scratch {
-  std::vector<Vec4> beauty;
-  std::vector<Color> ambient, emission, albedo;
-  std::vector<Color> light_diffuse, light_specular;  // [light · tile pixels + pixel]
-  std::vector<float> light_visibility, occluder_distance;
-  std::vector<uint32_t> light_occluder;
-  std::vector<float> centre_distance;      // per tile pixel: distance of its data sample to the centre
-  Film stage;  // one block row of a tile (tile × 4 pixels), every layer: see render_tile
-  std::vector<StagedPlane> planes;  // the stage's planes and the film's
+  Film stage;
+  std::vector<StagedPlane> planes;  // the frame film's planes and the stage's, in the same order
+  std::vector<float> occluder_distance;  // [light · tile² + pixel]: of the nearest occluder so far
+  std::vector<float> centre_distance;    // [tile pixel]: distance of its data sample to the centre
   std::vector<LightLanes<8>> light_lanes_8;    // [light]: shade_packet's per-light results, packets of 8
   std::vector<LightLanes<16>> light_lanes_16;  // the same, packets of 16
   uint64_t primary_rays = 0, shadow_rays = 0;
@@ -81,30 +79,18 @@ Scratch make_scratch(Film& film, int tile) {
   const size_t lights = film.light_count;
   const size_t n = static_cast<size_t>(tile) * tile;
   Scratch s;
-  s.beauty.resize(n);
-  if (aovs.has(Aov::ambient)) s.ambient.resize(n);
-  if (aovs.has(Aov::emission)) s.emission.resize(n);
-  if (aovs.has(Aov::albedo)) s.albedo.resize(n);
-  if (aovs.has(Aov::light_diffuse)) s.light_diffuse.resize(n * lights);
-  if (aovs.has(Aov::light_specular)) s.light_specular.resize(n * lights);
-  if (aovs.has(Aov::light_visibility)) s.light_visibility.resize(n * lights);
-  if (aovs.has(Aov::light_occluder)) {
-    s.light_occluder.resize(n * lights);
-    s.occluder_distance.resize(n * lights);
-  }
+  s.stage = make_film(tile, tile, aovs, lights);
+  for_each_layer(film, [&](auto layer, size_t count) {
+    auto& to = film.*layer;
+    const auto& from = s.stage.*layer;
+    const size_t planes = to.empty() ? 0 : count;  // (a film that only records hits has no layers)
+    for (size_t l = 0; l < planes; ++l) {
+      s.planes.push_back({reinterpret_cast<char*>(&to[l * film.pixel_count()]),
+                          reinterpret_cast<const char*>(&from[l * s.stage.pixel_count()]), sizeof(to[0])});
+    }
+  });
+  if (aovs.has(Aov::light_occluder)) s.occluder_distance.resize(n * lights);
   s.centre_distance.resize(n);
-  if (aovs.bits != AovSet{}.bits) {
-    s.stage = make_film(tile, 4, aovs, lights);
-    for_each_layer(film, [&](auto layer, size_t count) {
-      auto& to = film.*layer;
-      const auto& from = s.stage.*layer;
-      const size_t planes = to.empty() ? 0 : count;
-      for (size_t l = 0; l < planes; ++l) {
-        s.planes.push_back({reinterpret_cast<char*>(&to[l * film.pixel_count()]),
-                            reinterpret_cast<const char*>(&from[l * s.stage.pixel_count()]), sizeof(to[0])});
-      }
-    });
-  }
   if (aovs.any_per_light()) {  // value-initialised: the block sums read the entries of lanes that hit nothing
     s.light_lanes_8.resize(lights);
     s.light_lanes_16.resize(lights);
@@ -161,37 +147,8 @@ void fill_prefix(std::vector<T, A>& v, size_t n, T value) {
   if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
 }
 
-// Asks for the cache lines of the film's rows [ya, yb) × [x0, x1) in every layer, for writing. The tile kernel asks
-// for a block's lines while it shades the block above: the film is written in short runs of many layers and rows
-// at once, more streams than the hardware prefetcher follows, and each would otherwise wait for its line. (A
-// block at a time spreads the requests; a whole block row's at once, over a hundred lines with every AOV, left
-// the later ones waiting.) Non-temporal: the film's lines, 64 MiB a frame at 960×540 with every AOV, then do not
-// pass through L2 and L3 and evict the BVH; all-AOV frames of the hall, SheenCloth and terrain:100k came out 4%
-// faster than with prefetcht1 at that size, and the same at 1920×1080, where the caches hold neither anyway.
-template <typename T, typename A>
-void prefetch_rows(const std::vector<T, A>& layer, size_t layers, size_t pixels, size_t width, int x0, int x1, int ya,
-                   int yb) {
-  if (layer.empty()) return;
-  for (size_t l = 0; l < layers; ++l) {
-    for (int y = ya; y < yb; ++y) {
-      const T* row = layer.data() + l * pixels + static_cast<size_t>(y) * width;
-      const auto end = reinterpret_cast<uintptr_t>(row + x1);
-      for (auto line = reinterpret_cast<uintptr_t>(row + x0) & ~uintptr_t(63); line < end; line += 64) {
-        prefetch<PrefetchHint::non_temporal>(reinterpret_cast<const void*>(line));
-      }
-    }
-  }
-}
-
-void prefetch_film_rows(const Film& film, int x0, int x1, int ya, int yb) {
-  const size_t pixels = film.pixel_count(), width = static_cast<size_t>(film.width);
-  for_each_layer(film, [&](auto layer, size_t count) {
-    prefetch_rows(film.*layer, count, pixels, width, x0, x1, ya, yb);
-  });
-}
-
 // Where the samples of a whole block go, as pointers to the first pixel's floats (or ids) of each layer, null where
-// absent: the tile's sums, or, at one sample per pixel, the film itself.
+// absent: the tile's stage, or, at one sample per pixel without AOVs, the film itself.
 struct BlockLayers {
   float* beauty = nullptr;  // (R, G, B, coverage) per pixel
   float *ambient = nullptr, *emission = nullptr, *albedo = nullptr;  // (R, G, B) per pixel
@@ -211,23 +168,16 @@ float* floats_of(std::vector<T, A>& layer) {
   }
 }
 
-BlockLayers scratch_layers(Scratch& s, size_t tile_w) {
-  return {floats_of(s.beauty),           floats_of(s.ambient),
-          floats_of(s.emission),         floats_of(s.albedo),
-          floats_of(s.light_diffuse),    floats_of(s.light_specular),
-          floats_of(s.light_visibility), floats_of(s.occluder_distance),
-          s.light_occluder.empty() ? nullptr : s.light_occluder.data(),
-          tile_w,                        s.centre_distance.size()};
-}
-
-BlockLayers film_layers(Film& f) {
+BlockLayers film_layers(Film& f, float* occluder_distance = nullptr) {
   return {floats_of(f.beauty),           floats_of(f.ambient),
           floats_of(f.emission),         floats_of(f.albedo),
           floats_of(f.light_diffuse),    floats_of(f.light_specular),
-          floats_of(f.light_visibility), nullptr,
+          floats_of(f.light_visibility), occluder_distance,
           f.light_occluder.empty() ? nullptr : f.light_occluder.data(),
           static_cast<size_t>(f.width),  f.pixel_count()};
 }
+
+BlockLayers stage_layers(Scratch& s) { return film_layers(s.stage, floats_of(s.occluder_distance)); }
 
 }  // namespace
 }  // namespace phongrt

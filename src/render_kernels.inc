@@ -250,13 +250,13 @@ void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const in
   for (auto* o = reinterpret_cast<uint32_t*>(last); o != reinterpret_cast<uint32_t*>(end); ++o) *o = *in++;
 }
 
-// Rows [0, rows) × pixels [0, width) of the scratch's stage, every layer, into the film's rows from y, pixels from
-// x0, by stream_bytes.
-void stream_block_row(const Scratch& scratch, const Film& film, int x0, int y, int width, int rows) {
+// Pixels [0, width) of rows [stage_y, stage_y + rows) of the scratch's stage, every layer, into the film's rows
+// from y, pixels from x0, by stream_bytes.
+void stream_stage_rows(const Scratch& scratch, const Film& film, int stage_y, int x0, int y, int width, int rows) {
   for (const StagedPlane& plane : scratch.planes) {
     for (int r = 0; r < rows; ++r) {
       stream_bytes(plane.film + film.index(x0, y + r) * plane.value_bytes,
-                   plane.stage + scratch.stage.index(0, r) * plane.value_bytes, width * plane.value_bytes);
+                   plane.stage + scratch.stage.index(0, stage_y + r) * plane.value_bytes, width * plane.value_bytes);
     }
   }
 }
@@ -404,34 +404,35 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   // Layers besides the beauty that the samples add to or set.
   const bool layers = data_aovs || per_light || aovs.has(Aov::ambient) || aovs.has(Aov::emission) || aovs.has(Aov::albedo);
   const int tile_w = x1 - x0;
-  const size_t tile_pixels = static_cast<size_t>(tile_w) * (y1 - y0);
-  const size_t tile_stride = scratch.centre_distance.size();  // layer size of per-light tile buffers
+  Film& stage = scratch.stage;  // the tile's own film: pixel (x, y) of the tile at stage.index(x - x0, y - y0)
+  const size_t tile_span = stage.index(0, y1 - y0);  // the stage's values that hold the tile's rows
+  const size_t tile_stride = stage.pixel_count();    // from one light's plane of the stage to the next
   const int spp = options.spp;
   constexpr int BW = 4, BH = W / 4;  // a packet covers a 4×4 (or 4×2) block of pixels
-  // At one sample per pixel a tile of whole blocks writes its samples straight into the film: it has no sums to
-  // clear, add to and average.
+  // At one sample per pixel a tile of whole blocks writes its samples' values, not sums: it has no sums to clear,
+  // add to and average. Without AOVs, straight into the film (the beauty's rows of a block are whole cache lines);
+  // with them, into the stage, whose block row is streamed out to the film once it is done. Every other tile adds
+  // its samples to the sums in the stage, and streams the averages out at its end. Streamed: the film's whole cache
+  // lines by non-temporal stores, so they are neither read first nor pass through the caches. Measured
+  // (docs/performance.md, thirty-third session) against each block's stores going straight to the film behind a
+  // prefetch of its lines: all-AOV frames at one sample 7-11% faster at 1920×1080 on two threads, 2-5% at 960×540
+  // on one; at four samples 1-4% faster.
   const bool direct = spp == 1 && tile_w % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
-  // With layers besides the beauty, such a tile writes each block row into the scratch's stage (a block row of every
-  // layer, which stays in L1), and streams it out to the film once the row is done: whole cache lines by
-  // non-temporal stores, so the film's lines are neither read first nor pass through the caches. Measured
-  // (docs/performance.md, thirty-third session): all-AOV frames at 1920×1080 on two threads 7-11% faster than with
-  // each block's stores going straight to the film behind a prefetch of its lines.
-  const bool staged = direct && layers;
-  Film& stage = scratch.stage;
-  const BlockLayers sums = staged ? film_layers(stage) : direct ? film_layers(film) : scratch_layers(scratch, tile_w);
+  const bool staged = !direct || layers;
+  const BlockLayers sums = staged ? stage_layers(scratch) : film_layers(film);
 
   // Clear the tile's sums.
   if (!direct) {
-    fill_prefix(scratch.beauty, tile_pixels, Vec4(0.0f));
-    fill_prefix(scratch.ambient, tile_pixels, Color(0.0f));
-    fill_prefix(scratch.emission, tile_pixels, Color(0.0f));
-    fill_prefix(scratch.albedo, tile_pixels, Color(0.0f));
-    fill_prefix(scratch.light_diffuse, tile_stride * lights, Color(0.0f));
-    fill_prefix(scratch.light_specular, tile_stride * lights, Color(0.0f));
-    fill_prefix(scratch.light_visibility, tile_stride * lights, 0.0f);
-    fill_prefix(scratch.light_occluder, tile_stride * lights, kNoId);
+    fill_prefix(stage.beauty, tile_span, Vec4(0.0f));
+    fill_prefix(stage.ambient, tile_span, Color(0.0f));
+    fill_prefix(stage.emission, tile_span, Color(0.0f));
+    fill_prefix(stage.albedo, tile_span, Color(0.0f));
+    fill_prefix(stage.light_diffuse, tile_stride * lights, Color(0.0f));
+    fill_prefix(stage.light_specular, tile_stride * lights, Color(0.0f));
+    fill_prefix(stage.light_visibility, tile_stride * lights, 0.0f);
+    fill_prefix(stage.light_occluder, tile_stride * lights, kNoId);
     fill_prefix(scratch.occluder_distance, tile_stride * lights, kInfinity);
-    fill_prefix(scratch.centre_distance, tile_pixels, kInfinity);
+    fill_prefix(scratch.centre_distance, tile_span, kInfinity);
   }
 
   RayPacket<W> packet;
@@ -457,18 +458,10 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
                  scratch.primary_rays, patterns);
   };
 
-  // The film's lines are prefetched where a sample writes layers besides the beauty; the beauty alone is one stream,
-  // which the hardware's prefetcher follows (prefetching it too made the Duck's frames 3% slower).
-  const bool prefetch_film = !job.record && layers && !staged;
-  if (prefetch_film) prefetch_film_rows(film, x0, x1, y0, std::min(y0 + BH, y1));
   for (int k = 0; k < packets; ++k) {
     const int g = k % kGroup;  // packet k in its group
     if (g == 0) {
       for (int j = k; j < std::min(k + kGroup, packets); ++j) trace(j, group[j - k]);
-    }
-    if (prefetch_film && k % spp == 0) {  // the film lines of the block below, a block row ahead
-      const int block = k / spp, below = y0 + (block / blocks_x + 1) * BH, bx = x0 + (block % blocks_x) * BW;
-      if (below < y1) prefetch_film_rows(film, bx, std::min(bx + BW, x1), below, std::min(below + BH, y1));
     }
     const TracedPacket<W>& t = group[g];
     const int s = t.s;
@@ -518,45 +511,47 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     // goes a row of four pixels at a time; the lanes of a block at the tile's edge one by one.
     const int bx = static_cast<int>(t.pixel_x[0]), by = static_cast<int>(t.pixel_y[0]);  // the block's corner
     if (bx + BW <= x1 && by + BH <= y1) {
-      const size_t corner = static_cast<size_t>(by - y0) * tile_w + (bx - x0);  // in the tile
-      const size_t at = staged ? static_cast<size_t>(bx - x0) : film.index(bx, by);  // in the film or the stage
+      // In the stage: at the block's place in the tile, or, where the tile writes values a block row at a time, in
+      // the stage's first block row, which then stays in L1 (all the tile's rows made the Duck's all-AOV frames 2%
+      // slower).
+      const size_t corner = stage.index(bx - x0, direct ? 0 : by - y0);
       if (direct) {
-        add_block_sums<W, true>(sums, at, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
+        add_block_sums<W, true>(sums, staged ? corner : film.index(bx, by), shaded, batch.active.lanes, job.background,
+                                per_light ? lights : 0);
       } else {
         add_block_sums<W, false>(sums, corner, shaded, batch.active.lanes, job.background, per_light ? lights : 0);
       }
-      if (data_aovs) {
-        write_data_block<W>(staged ? stage : film, at, batch.surface, batch.active.lanes, depth,
-                            spp == 1 ? nullptr : offset, scratch.centre_distance.data() + corner, tile_w);
+      if (data_aovs) {  // (data AOVs are layers, so the tile is staged)
+        write_data_block<W>(stage, corner, batch.surface, batch.active.lanes, depth, spp == 1 ? nullptr : offset,
+                            scratch.centre_distance.data() + corner, stage.width);
       }
-      if (staged && bx + BW == x1) stream_block_row(scratch, film, x0, by, tile_w, BH);
+      if (direct && staged && bx + BW == x1) stream_stage_rows(scratch, film, 0, x0, by, tile_w, BH);
       continue;
     }
     for (int lane = 0; lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
-      const size_t tp = (batch.pixel_y[lane] - static_cast<uint32_t>(y0)) * static_cast<size_t>(tile_w) +
-                        (batch.pixel_x[lane] - static_cast<uint32_t>(x0));
+      const size_t tp = stage.index(static_cast<int>(batch.pixel_x[lane]) - x0, static_cast<int>(batch.pixel_y[lane]) - y0);
       const bool covered = batch.active.lanes[lane] != 0;
-      scratch.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
+      stage.beauty[tp] += covered ? Vec4(shaded.color_at(lane), 1.0f) : Vec4(job.background, 0.0f);
     }
     for (int lane = 0; layers && lane < W; ++lane) {
       if (!active.lanes[lane]) continue;
       const int px = static_cast<int>(batch.pixel_x[lane]), py = static_cast<int>(batch.pixel_y[lane]);
-      const size_t tp = static_cast<size_t>(py - y0) * tile_w + (px - x0);
+      const size_t tp = stage.index(px - x0, py - y0);
       const bool covered = batch.active.lanes[lane] != 0;
       if (covered) {
-        if (!scratch.ambient.empty()) scratch.ambient[tp] += shaded.ambient_at(lane);
-        if (!scratch.emission.empty()) scratch.emission[tp] += shaded.emission_at(lane);
-        if (!scratch.albedo.empty()) scratch.albedo[tp] += shaded.albedo_at(lane);
+        if (!stage.ambient.empty()) stage.ambient[tp] += shaded.ambient_at(lane);
+        if (!stage.emission.empty()) stage.emission[tp] += shaded.emission_at(lane);
+        if (!stage.albedo.empty()) stage.albedo[tp] += shaded.albedo_at(lane);
         for (size_t l = 0; per_light && l < lights; ++l) {
           const LightResult r = shaded.lights[l].at(lane);
           const size_t lp = l * tile_stride + tp;
-          if (!scratch.light_diffuse.empty()) scratch.light_diffuse[lp] += r.diffuse;
-          if (!scratch.light_specular.empty()) scratch.light_specular[lp] += r.specular;
-          if (!scratch.light_visibility.empty()) scratch.light_visibility[lp] += r.visibility;
-          if (!scratch.light_occluder.empty() && r.occluder != kNoId && r.occluder_distance < scratch.occluder_distance[lp]) {
+          if (!stage.light_diffuse.empty()) stage.light_diffuse[lp] += r.diffuse;
+          if (!stage.light_specular.empty()) stage.light_specular[lp] += r.specular;
+          if (!stage.light_visibility.empty()) stage.light_visibility[lp] += r.visibility;
+          if (!stage.light_occluder.empty() && r.occluder != kNoId && r.occluder_distance < scratch.occluder_distance[lp]) {
             scratch.occluder_distance[lp] = r.occluder_distance;
-            scratch.light_occluder[lp] = r.occluder;
+            stage.light_occluder[lp] = r.occluder;
           }
         }
       }
@@ -565,47 +560,37 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       const float d = spp == 1 ? 0.0f : glm::length(offset[lane] - Vec2(0.5f));  // one sample: the centre
       if (d < scratch.centre_distance[tp]) {
         scratch.centre_distance[tp] = d;
-        const size_t p = film.index(px, py);
         const SurfaceLanes& sp = batch.surface;
-        if (aovs.has(Aov::normal)) film.normal[p] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
-        if (aovs.has(Aov::position)) film.position[p] = covered ? sp.position_at(lane) : Vec3(0.0f);
+        if (aovs.has(Aov::normal)) stage.normal[tp] = covered ? sp.shading_normal_at(lane) : Vec3(0.0f);
+        if (aovs.has(Aov::position)) stage.position[tp] = covered ? sp.position_at(lane) : Vec3(0.0f);
         // Camera rays have camera-space z = −1, so the hit distance t is the depth along −Z.
-        if (aovs.has(Aov::depth)) film.depth[p] = covered ? depth[lane] : std::numeric_limits<float>::infinity();
-        if (aovs.has(Aov::object_id)) film.object_id[p] = covered ? sp.object[lane] : kNoId;
-        if (aovs.has(Aov::primitive_id)) film.primitive_id[p] = covered ? sp.primitive[lane] : kNoId;
-        if (aovs.has(Aov::material_id)) film.material_id[p] = covered ? sp.material[lane] : kNoId;
+        if (aovs.has(Aov::depth)) stage.depth[tp] = covered ? depth[lane] : std::numeric_limits<float>::infinity();
+        if (aovs.has(Aov::object_id)) stage.object_id[tp] = covered ? sp.object[lane] : kNoId;
+        if (aovs.has(Aov::primitive_id)) stage.primitive_id[tp] = covered ? sp.primitive[lane] : kNoId;
+        if (aovs.has(Aov::material_id)) stage.material_id[tp] = covered ? sp.material[lane] : kNoId;
       }
     }
   }
 
-  if (staged) _mm_sfence();  // the streamed lines are in memory before the tile is reported done
-  if (job.record || direct) return;
-
-  // Sums → averages, into the film: row by row, layer by layer.
-  const float weight = 1.0f / static_cast<float>(spp);
-  const size_t pixels = film.pixel_count();
-  for (int y = y0; y < y1; ++y) {
-    const size_t row = film.index(x0, y), tile_row = static_cast<size_t>(y - y0) * tile_w;
-    const auto average = [&](auto& to, const auto& sums, size_t layer, size_t tile_layer) {
-      auto* out = to.data() + layer + row;
-      const auto* in = sums.data() + tile_layer + tile_row;
-      for (int x = 0; x < tile_w; ++x) out[x] = in[x] * weight;
+  if (job.record) return;
+  if (!direct) {
+    // Sums → averages, in place in the stage, then every layer's rows out to the film.
+    const float weight = 1.0f / static_cast<float>(spp);
+    const auto average = [&](auto& sums, size_t planes) {
+      for (size_t l = 0; l < (sums.empty() ? 0 : planes); ++l) {
+        for (int y = 0; y < y1 - y0; ++y) {
+          auto* row = sums.data() + l * tile_stride + stage.index(0, y);
+          for (int x = 0; x < tile_w; ++x) row[x] = row[x] * weight;
+        }
+      }
     };
-    average(film.beauty, scratch.beauty, 0, 0);
-    if (aovs.has(Aov::ambient)) average(film.ambient, scratch.ambient, 0, 0);
-    if (aovs.has(Aov::emission)) average(film.emission, scratch.emission, 0, 0);
-    if (aovs.has(Aov::albedo)) average(film.albedo, scratch.albedo, 0, 0);
-    for (size_t l = 0; per_light && l < lights; ++l) {
-      const size_t layer = l * pixels, tile_layer = l * tile_stride;
-      if (aovs.has(Aov::light_diffuse)) average(film.light_diffuse, scratch.light_diffuse, layer, tile_layer);
-      if (aovs.has(Aov::light_specular)) average(film.light_specular, scratch.light_specular, layer, tile_layer);
-      if (aovs.has(Aov::light_visibility)) average(film.light_visibility, scratch.light_visibility, layer, tile_layer);
-      if (aovs.has(Aov::light_occluder)) {
-        std::copy_n(scratch.light_occluder.data() + tile_layer + tile_row, tile_w,
-                    film.light_occluder.data() + layer + row);
-      }
-    }
+    average(stage.beauty, 1);
+    average(stage.ambient, 1), average(stage.emission, 1), average(stage.albedo, 1);
+    average(stage.light_diffuse, lights), average(stage.light_specular, lights);
+    average(stage.light_visibility, lights);
+    stream_stage_rows(scratch, film, 0, x0, y0, tile_w, y1 - y0);
   }
+  if (staged) _mm_sfence();  // the streamed lines are in memory before the tile is reported done
 }
 
 }  // namespace PHONGRT_KERNELS
