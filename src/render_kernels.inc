@@ -415,7 +415,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   // its samples to the sums in the stage, and streams the averages out at its end. Streamed: the film's whole cache
   // lines by non-temporal stores, so they are neither read first nor pass through the caches. Measured
   // (docs/performance.md, thirty-third session) against each block's stores going straight to the film behind a
-  // prefetch of its lines: all-AOV frames at one sample 7-11% faster at 1920×1080 on two threads, 2-5% at 960×540
+  // prefetch of its lines: all-AOV frames at one sample 4-10% faster at 1920×1080 on two threads, 2-5% at 960×540
   // on one; at four samples 1-4% faster.
   const bool direct = spp == 1 && tile_w % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
   const bool staged = !direct || layers;
