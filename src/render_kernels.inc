@@ -1,7 +1,8 @@
 // render_kernels.inc — the render loop's tile kernel. render.cpp includes this file once per instruction set,
 // inside namespace PHONGRT_KERNELS (baseline_kernels, and avx512_kernels under a target pragma): the same source,
 // the same IEEE operations. In each tile, blocks of W pixels are traced as one packet per pixel sample; hits become
-// SurfaceLanes, are shaded by shade_packet, and accumulate into the tile's sums, then the film.
+// SurfaceLanes, are shaded by shade_packet, and go into the tile's own film (the scratch's stage), which is
+// streamed out to the frame's film (or, at one sample without AOVs, straight into the frame's film).
 
 namespace phongrt {
 namespace {
@@ -507,7 +508,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
     shade_packet(job.shading, batch, shaded, scratch.shadow_rays);
 
-    // Add the samples to the tile's sums and write the data AOVs. A whole block (all its pixels inside the tile)
+    // Add the samples to the tile's sums (at one sample: write their values) and write the data AOVs. A whole block (all its pixels inside the tile)
     // goes a row of four pixels at a time; the lanes of a block at the tile's edge one by one.
     const int bx = static_cast<int>(t.pixel_x[0]), by = static_cast<int>(t.pixel_y[0]);  // the block's corner
     if (bx + BW <= x1 && by + BH <= y1) {
