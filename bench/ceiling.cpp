@@ -222,7 +222,7 @@ CeilingScene::~CeilingScene() {
 CeilingResult CeilingScene::trace(const Scene& scene, const Camera& camera, const CeilingOptions& options) const {
   const CameraRays cam = prepare_camera(camera, options.width, options.height);
   const Light* light = options.shadows && !scene.lights.empty() ? &scene.lights.front() : nullptr;
-  const int tile = 16;
+  const int tile = options.tile;
   const int tiles_x = (options.width + tile - 1) / tile, tiles_y = (options.height + tile - 1) / tile;
   tbb::enumerable_thread_specific<Counts> counts;
   const auto start = Clock::now();

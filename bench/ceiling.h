@@ -1,5 +1,5 @@
-// ceiling.h — the throughput ceiling: the renderer's own rays (camera rays in 4×4 or 4×2 packets per 16×16
-// tile, each block's pixel samples in turn, then one shadow ray per hit facing the light) cast with bare Embree
+// ceiling.h — the throughput ceiling: the renderer's own rays (camera rays in 4×4 or 4×2 packets per tile
+// of the render's size, each block's pixel samples in turn, then one shadow ray per hit facing the light) cast with bare Embree
 // calls, with no surface records, no shading and no film. render / ceiling is what the renderer adds. With
 // closest_hit_shadows the shadow queries are the all-AOV render's (the nearest occluder found, not any).
 #pragma once
@@ -15,6 +15,7 @@ struct CeilingOptions {
   int width = 1920, height = 1080;
   int threads = 0;
   int packet_width = 16;
+  int tile = 64;  ///< tile side in pixels: the render's (RenderOptions::tile_size)
   bool shadows = true;
   bool robust = true;
   bool compact = false;

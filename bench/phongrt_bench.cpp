@@ -157,6 +157,7 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   ceiling_options.height = settings.height;
   ceiling_options.packet_width = Accel::native_packet_width();
   ceiling_options.threads = settings.threads;
+  ceiling_options.tile = RenderOptions{}.tile_size;  // the render's tiles: the same rays in the same order
   // Above one sample the renderer's pixel sample positions, computed here so that the ceiling times Embree only.
   const std::vector<Vec2> offsets = settings.spp > 1 ? sample_offsets(settings.width, settings.height, settings.spp)
                                                      : std::vector<Vec2>{};

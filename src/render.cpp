@@ -219,14 +219,14 @@ void validate_render_options(const RenderOptions& options) {
 
 namespace {
 
-// The tile kernel in the form `isa` names.
+// The tile kernel in the form `isa` names. False: the render was cancelled before the tile was done.
 template <int W>
-void render_tile(Isa isa, const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+bool render_tile(Isa isa, const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
 #if PHONGRT_AVX512_KERNELS
   if (isa == Isa::avx512) return avx512_kernels::render_tile<W>(job, x0, y0, x1, y1, scratch);
 #endif
   (void)isa;
-  baseline_kernels::render_tile<W>(job, x0, y0, x1, y1, scratch);
+  return baseline_kernels::render_tile<W>(job, x0, y0, x1, y1, scratch);
 }
 
 // The one driver behind render(), render_hits() and trace_primary_hits(): tiles over TBB.
@@ -290,16 +290,15 @@ void run_tiles(const Scene& scene, const Accel* accel, const Camera& camera, con
     const int x0 = tx * tile, y0 = ty * tile;
     const int x1 = std::min(x0 + tile, options.width), y1 = std::min(y0 + tile, options.height);
     Scratch& s = scratch.local();
-    if (width == 16) {
-      render_tile<16>(isa, job, x0, y0, x1, y1, s);
-    } else {
-      render_tile<8>(isa, job, x0, y0, x1, y1, s);
-    }
+    const bool finished = width == 16 ? render_tile<16>(isa, job, x0, y0, x1, y1, s)
+                                      : render_tile<8>(isa, job, x0, y0, x1, y1, s);
+    if (!finished) return;  // cancelled inside the tile: not done, its pixels are left to a resumed render
     if (options.tile_state) std::atomic_ref<uint8_t>((*options.tile_state)[t]).store(1, std::memory_order_release);
     ++s.tiles;
     if (options.progress) {
       // One count shared by the threads, only here: its cache line, written by both cores a tile at a time, cost a
-      // 1920×1080 Duck frame (8160 tiles of about 2.5 µs) a few percent of its two-thread speed-up.
+      // 1920×1080 Duck frame (then 8160 tiles of 16 pixels, about 2.5 µs each) a few percent of its two-thread
+      // speed-up.
       const size_t done = tiles_done.fetch_add(1) + 1;
       std::lock_guard lock(progress_mutex);
       const auto now = Clock::now();

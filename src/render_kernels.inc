@@ -391,8 +391,11 @@ template <int W>
   if (job.prefetch_hits) prefetch_index_rows<W>(job.scene, t.instance, t.primitive);
 }
 
+// Renders (or records) the tile [x0, x1) × [y0, y1). False: options.cancel was set before it was done, and it
+// stopped at the next group of packets (a 64-pixel tile at many samples takes seconds); its film pixels are then
+// partly written.
 template <int W>
-void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
   const RenderOptions& options = job.options;
   const Scene& scene = job.scene;
   Film& film = *job.film;
@@ -449,7 +452,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   // session the compiler had dropped that prefetch, see prefetch.h.)
   const int blocks_x = (tile_w + BW - 1) / BW, blocks_y = (y1 - y0 + BH - 1) / BH;
   const int packets = blocks_x * blocks_y * spp;
-  constexpr int kGroup = 16;  // a 16×16 tile at one sample, in packets of 16 lanes
+  constexpr int kGroup = 16;  // at one sample, a block row of a 64-pixel tile in packets of 16 lanes
   TracedPacket<W> group[kGroup];
   BlockPatterns patterns;  // of the block traced last
 
@@ -462,6 +465,10 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   for (int k = 0; k < packets; ++k) {
     const int g = k % kGroup;  // packet k in its group
     if (g == 0) {
+      if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+        if (staged) _mm_sfence();  // (no streamed line is left pending in the core)
+        return false;
+      }
       for (int j = k; j < std::min(k + kGroup, packets); ++j) trace(j, group[j - k]);
     }
     const TracedPacket<W>& t = group[g];
@@ -573,7 +580,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     }
   }
 
-  if (job.record) return;
+  if (job.record) return true;
   if (!direct) {
     // Sums → averages, in place in the stage, then every layer's rows out to the film.
     const float weight = 1.0f / static_cast<float>(spp);
@@ -592,6 +599,7 @@ void render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
     stream_stage_rows(scratch, film, 0, x0, y0, tile_w, y1 - y0);
   }
   if (staged) _mm_sfence();  // the streamed lines are in memory before the tile is reported done
+  return true;
 }
 
 }  // namespace PHONGRT_KERNELS

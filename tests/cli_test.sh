@@ -253,7 +253,7 @@ cmp -s "$tmp/a.png" "$tmp/keep.png" || fail "--no-overwrite replaced the file"
 # --- interruption, checkpoints and resume -------------------------------------------------------------------
 # A render long enough to interrupt (a few seconds), stopped with SIGINT after 1 s: exit 130 within a second,
 # no image, a checkpoint; resumed, it gives the image of an uninterrupted render byte for byte.
-long=(render -q --width 320 --height 180 --spp 256 --threads 2)
+long=(render -q --width 320 --height 180 --spp 1024 --threads 2)
 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --checkpoint "$tmp/run.ckpt" --checkpoint-interval 0.2 &
 pid=$!
 sleep 1
@@ -270,6 +270,8 @@ else
   [[ -s "$tmp/run.ckpt" ]] || fail "an interrupted render left no checkpoint"
   expect_exit 2 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt" --seed 7; expect_one_error_line
   grep -q 'different scene or different settings' "$tmp/err" || fail "a foreign checkpoint was not refused: $(cat "$tmp/err")"
+  expect_exit 2 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt" --tile-size 16; expect_one_error_line
+  grep -q 'resume with --tile-size 64' "$tmp/err" || fail "a checkpoint of other tiles was not refused by name: $(cat "$tmp/err")"
   expect_exit 0 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt"
   expect_exit 0 "$phongrt" "${long[@]}" -o "$tmp/whole.png"
   cmp -s "$tmp/stopped.png" "$tmp/whole.png" || fail "the resumed render differs from an uninterrupted one"

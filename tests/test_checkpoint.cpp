@@ -7,9 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 namespace phongrt {
 namespace {
@@ -44,6 +46,34 @@ TEST(Checkpoint, CancellationIsReportedWithoutAProgressCallback) {
   render(scene, accel, scene.cameras[0], options, film, &stats);
   EXPECT_FALSE(stats.cancelled);
   EXPECT_EQ(stats.primary_rays, static_cast<uint64_t>(options.width) * options.height);
+}
+
+// A tile takes as long as its samples: a cancel raised while one is in flight stops it part-way (at its next group
+// of packets), and the tile is not reported done. The one tile here has 16M samples (about a second on one thread of
+// the development machine), and the flag is raised 20 ms in; tracing them all in that time would take 800 Msamples/s.
+TEST(Checkpoint, CancellingStopsATileInFlight) {
+  const Scene scene = make_default_scene();
+  const Accel accel(scene);
+  RenderOptions options;
+  options.width = options.height = options.tile_size = 64;
+  options.spp = 4096;
+  options.threads = 1;
+  std::atomic<bool> cancel{false};
+  std::vector<uint8_t> state(tile_count(options), 0);
+  ASSERT_EQ(state.size(), 1u);
+  options.cancel = &cancel;
+  options.tile_state = &state;
+  std::thread raise([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    cancel = true;
+  });
+  Film film;
+  RenderStats stats;
+  render(scene, accel, scene.cameras[0], options, film, &stats);
+  raise.join();
+  EXPECT_TRUE(stats.cancelled);
+  EXPECT_EQ(state[0], 0u);
+  EXPECT_LT(stats.primary_rays, 64u * 64u * 4096u);
 }
 
 TEST(Checkpoint, ResumedRenderIsBitIdenticalToAnUninterruptedOne) {

@@ -45,13 +45,16 @@ struct RenderOptions {
   ShadingOptions shading;
   uint32_t seed = 0;
   int threads = 0;                  ///< 0 = every hardware thread
-  int tile_size = 16;
+  /// Tiles are tile_size × tile_size pixels (the image's last row and column of tiles may be cut). 64, as OSPRay's:
+  /// a tile's film rows go to memory as runs of 64 pixels, which 1920×1080 frames with every AOV write 8–14% faster
+  /// than runs of 16 (docs/performance.md, thirty-fourth session).
+  int tile_size = 64;
   int packet_width = 0;             ///< 8 or 16; 0 = the CPU's native width
   std::optional<Color> background;  ///< overrides the scene's background colour
   AovSet aovs;
   std::function<void(const RenderProgress&)> progress;  ///< called at most every progress_interval and at the end
   double progress_interval_seconds = 0.1;               ///< 0: after every tile
-  const std::atomic<bool>* cancel = nullptr;            ///< set it to stop between tiles
+  const std::atomic<bool>* cancel = nullptr;            ///< set it to stop: tiles in flight stop at their next group of packets
   /// Optional per-tile state (tile_count() entries, row-major): tiles already 1 are skipped (the film holds
   /// them, e.g. from a checkpoint); each finished tile is set to 1 after its pixels are written (release
   /// order), so a reader that sees a 1 (acquire) may copy that tile's pixels.

@@ -288,6 +288,11 @@ int run_render(RenderArgs& args) {
   const std::string checkpoint_path = !args.checkpoint.empty() ? args.checkpoint : args.resume;
   if (!args.resume.empty()) {
     Checkpoint checkpoint = read_checkpoint(args.resume);
+    if (checkpoint.tile_size != options.tile_size) {  // (the tiles' default was 16 before it was 64)
+      throw Error(args.resume, "--resume",
+                  fmt::format("the checkpoint's tiles are {0} pixels, this render's {1}; resume with --tile-size {0}",
+                              checkpoint.tile_size, options.tile_size));
+    }
     if (checkpoint.input_hash != input_hash || checkpoint.tile_size != options.tile_size ||
         checkpoint.film.width != options.width || checkpoint.film.height != options.height ||
         checkpoint.film.aovs.bits != options.aovs.bits || checkpoint.film.light_count != scene.lights.size()) {
