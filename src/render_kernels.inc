@@ -47,8 +47,10 @@ __m512 vec4_row(__m512 r, __m512 g, __m512 b, __m512 a) {
 // 16-byte stores. The other layers keep the SSE2 form: written this way too (a Vec3 layer's row as a 32- and a
 // 16-byte store) the all-AOV frames of the Duck and SheenCloth came out 4% slower, and with masked 48-byte stores
 // 10-18% slower.
+// Always inlined: called from two places (the beauty-only blocks and write_block_values_16), g++ made it a call, and
+// the frames without AOVs 1% slower.
 template <bool Fresh>
-void add_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded, const int32_t* covered,
+[[gnu::always_inline]] inline void add_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded, const int32_t* covered,
                    Color background) {
   const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
   const __m512 zero = _mm512_setzero_ps();
@@ -62,6 +64,70 @@ void add_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded, con
   add(beauty + 4 * row, vec4_row<1>(c[0], c[1], c[2], coverage));
   add(beauty + 8 * row, vec4_row<2>(c[0], c[1], c[2], coverage));
   add(beauty + 12 * row, vec4_row<3>(c[0], c[1], c[2], coverage));
+}
+
+// Pixel row R (lanes 4R..4R+3) of a packet's (x, y, z): the twelve floats of four Vec3, by a two-source permute and
+// a masked one.
+template <int R>
+__m512 vec3_row(__m512 x, __m512 y, __m512 z) {
+  const __m512i xy = _mm512_setr_epi32(4 * R, 16 + 4 * R, 0, 4 * R + 1, 17 + 4 * R, 0, 4 * R + 2, 18 + 4 * R, 0,
+                                       4 * R + 3, 19 + 4 * R, 0, 0, 0, 0, 0);
+  const __m512i from_z = _mm512_setr_epi32(0, 0, 4 * R, 0, 0, 4 * R + 1, 0, 0, 4 * R + 2, 0, 0, 4 * R + 3, 0, 0, 0, 0);
+  return _mm512_mask_permutexvar_ps(_mm512_permutex2var_ps(x, xy, y), 0x0924, from_z, z);
+}
+
+// A 4×4 block's Vec3 layer, lane 4R + j at pixel j of row R: `at` is the block's corner, `row` floats apart.
+inline void store_vec3_rows(float* at, size_t row, __m512 x, __m512 y, __m512 z) {
+  _mm512_mask_storeu_ps(at, 0x0FFF, vec3_row<0>(x, y, z));
+  _mm512_mask_storeu_ps(at + row, 0x0FFF, vec3_row<1>(x, y, z));
+  _mm512_mask_storeu_ps(at + 2 * row, 0x0FFF, vec3_row<2>(x, y, z));
+  _mm512_mask_storeu_ps(at + 3 * row, 0x0FFF, vec3_row<3>(x, y, z));
+}
+
+// The same for a layer of one 4-byte value a pixel.
+inline void store_scalar_rows(float* at, size_t row, __m512 v) {
+  // Row R's lanes by a masked store 4R floats before its pixels (rows are at least 4 pixels apart, so that address
+  // is inside the layer; g++ 12 warns inside its own lane-extracting intrinsics).
+  _mm512_mask_storeu_ps(at, 0x000F, v);
+  _mm512_mask_storeu_ps(at + row - 4, 0x00F0, v);
+  _mm512_mask_storeu_ps(at + 2 * row - 8, 0x0F00, v);
+  _mm512_mask_storeu_ps(at + 3 * row - 12, 0xF000, v);
+}
+
+// add_block_sums<16, true> of a block with some lane covered, in AVX-512: the same operations, sixteen lanes at once
+// (0 + value where a lane hit, 0 where not; the nearer occluder against none), and a pixel row per store.
+void write_block_values_16(const BlockLayers& to, size_t corner, const ShadedBatch<16>& shaded, const int32_t* covered,
+                           Color background, size_t lights) {
+  add_beauty_16<true>(to.beauty + 4 * corner, to.row, shaded, covered, background);
+  const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
+  const __m512 zero = _mm512_setzero_ps();
+  const auto vec3 = [&](float* layer, const float (&v)[3][16], size_t offset) {
+    if (!layer) return;
+    store_vec3_rows(layer + 3 * (offset + corner), 3 * to.row, _mm512_maskz_add_ps(on, zero, _mm512_loadu_ps(v[0])),
+                    _mm512_maskz_add_ps(on, zero, _mm512_loadu_ps(v[1])),
+                    _mm512_maskz_add_ps(on, zero, _mm512_loadu_ps(v[2])));
+  };
+  vec3(to.ambient, shaded.ambient, 0);
+  vec3(to.emission, shaded.emission, 0);
+  vec3(to.albedo, shaded.albedo, 0);
+  for (size_t l = 0; shaded.lights && l < lights; ++l) {
+    const LightLanes<16>& light = shaded.lights[l];
+    const size_t at = l * to.light + corner;
+    vec3(to.light_diffuse, light.diffuse, l * to.light);
+    vec3(to.light_specular, light.specular, l * to.light);
+    if (to.light_visibility) {
+      store_scalar_rows(to.light_visibility + at, to.row, _mm512_maskz_add_ps(on, zero, _mm512_loadu_ps(light.visibility)));
+    }
+    if (to.light_occluder) {  // hit, blocked, and nearer than none (+∞)
+      const __m512i none = _mm512_set1_epi32(static_cast<int>(kNoId));
+      const __m512i id = _mm512_loadu_si512(light.occluder);
+      const __mmask16 blocked = _mm512_cmpneq_epi32_mask(id, none);
+      const __mmask16 nearer = on & blocked &
+          _mm512_cmp_ps_mask(_mm512_loadu_ps(light.occluder_distance), _mm512_set1_ps(kInfinity), _CMP_LT_OS);
+      store_scalar_rows(reinterpret_cast<float*>(to.light_occluder + at), to.row,
+                        _mm512_castsi512_ps(_mm512_mask_mov_epi32(none, nearer, id)));
+    }
+  }
 }
 #endif
 
@@ -121,6 +187,9 @@ void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& 
   int32_t any = 0;
   for (int lane = 0; lane < W; ++lane) any |= covered[lane];
   if (!any) return add_sky_block_sums<W, Fresh>(to, corner, background, lights);
+#if PHONGRT_KERNELS_AVX512
+  if constexpr (W == 16 && Fresh) return write_block_values_16(to, corner, shaded, covered, background, lights);
+#endif
   for (int r = 0; r < W / BW; ++r) {
     const size_t p = corner + static_cast<size_t>(r) * to.row;
     const int lane = BW * r;
@@ -172,6 +241,33 @@ void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& 
   }
 }
 
+#if PHONGRT_KERNELS_AVX512
+// write_data_block<16> at one sample, in AVX-512: the same values (lanes that hit nothing: zero normal and position,
+// infinite depth, no ids), sixteen lanes at once and a pixel row per store.
+void write_data_values_16(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth) {
+  const AovSet aovs = film.aovs;
+  const size_t row = film.width;
+  const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
+  const auto vec3 = [&](FilmLayer<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
+    store_vec3_rows(&layer[corner].x, 3 * row, _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[0])),
+                    _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[1])), _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[2])));
+  };
+  const auto id = [&](FilmLayer<uint32_t>& layer, const uint32_t* v) {
+    const __m512i ids = _mm512_mask_mov_epi32(_mm512_set1_epi32(static_cast<int>(kNoId)), on, _mm512_loadu_si512(v));
+    store_scalar_rows(reinterpret_cast<float*>(&layer[corner]), row, _mm512_castsi512_ps(ids));
+  };
+  if (aovs.has(Aov::normal)) vec3(film.normal, s.shading_normal);
+  if (aovs.has(Aov::position)) vec3(film.position, s.position);
+  if (aovs.has(Aov::depth)) {
+    const __m512 far = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+    store_scalar_rows(&film.depth[corner], row, _mm512_mask_mov_ps(far, on, _mm512_loadu_ps(depth)));
+  }
+  if (aovs.has(Aov::object_id)) id(film.object_id, s.object);
+  if (aovs.has(Aov::primitive_id)) id(film.primitive_id, s.primitive);
+  if (aovs.has(Aov::material_id)) id(film.material_id, s.material);
+}
+#endif
+
 // The data AOVs of a packet whose lanes are a whole block of pixels (lane 4r + j is the film pixel `corner` + r rows
 // + j), a row of four pixels per store: lanes that hit nothing get what the lane-by-lane path gives them (zero
 // normal and position, infinite depth, no ids). With several samples per pixel (`offset` not null) a lane writes
@@ -180,6 +276,11 @@ void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& 
 template <int W>
 void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth,
                       const Vec2* offset, float* centre, size_t tile_w) {
+#if PHONGRT_KERNELS_AVX512
+  if constexpr (W == 16) {
+    if (!offset) return write_data_values_16(film, corner, s, covered, depth);
+  }
+#endif
   constexpr int BW = 4;
   const AovSet aovs = film.aovs;
   const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(std::numeric_limits<float>::infinity());
