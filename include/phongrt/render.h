@@ -46,7 +46,7 @@ struct RenderOptions {
   uint32_t seed = 0;
   int threads = 0;                  ///< 0 = every hardware thread
   /// Tiles are tile_size × tile_size pixels (the image's last row and column of tiles may be cut). 64, as OSPRay's:
-  /// a tile's film rows go to memory as runs of 64 pixels, which 1920×1080 frames with every AOV write 8–14% faster
+  /// a tile's film rows go to memory as runs of 64 pixels, which 1920×1080 frames with every AOV write 3–13% faster
   /// than runs of 16 (docs/performance.md, thirty-fourth session).
   int tile_size = 64;
   int packet_width = 0;             ///< 8 or 16; 0 = the CPU's native width
