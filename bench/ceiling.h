@@ -1,6 +1,6 @@
-// ceiling.h — the throughput ceiling: the renderer's own rays (camera rays in 4×4 or 4×2 packets per tile
-// of the render's size, each block's pixel samples in turn, then one shadow ray per hit facing the light) cast with bare Embree
-// calls, with no surface records, no shading and no film. render / ceiling is what the renderer adds. With
+// ceiling.h — the throughput ceiling: the renderer's own rays (camera rays in 4×4 or 4×2 packets per tile of the
+// render's size, each block's pixel samples in turn, then one shadow ray per hit facing the light) cast with bare
+// Embree calls, with no surface records, no shading and no film. render / ceiling is what the renderer adds. With
 // closest_hit_shadows the shadow queries are the all-AOV render's (the nearest occluder found, not any).
 #pragma once
 

@@ -3,12 +3,12 @@
 #   bench/same_output.sh A_PHONGRT B_PHONGRT
 #   e.g. bench/same_output.sh /tmp/base/phongrt build/release/phongrt
 # Renders every scene in scenes/ under 16 option sets (shading modes, models, profiles, every AOV at 1, 2 and 4
-# samples, 11 samples, ambient occlusion, both packet widths, tiles of 64 (the default), 13, 12, 7 and 6) at 320×180, the default
-# scene and the Cornell box at three more sizes, and 12 sun studies (6 option sets × 2 scenes, every file they write),
-# with both binaries, and compares each output byte for byte (JSON files with the output folder's path masked). Where
-# the shared scenes folder (../shared/scenes) is present, also its glTF and OBJ models (textures, wrap modes, alpha,
-# instancing) under 3 option sets. Prints what differs; exits 1 if anything does. Takes about 3 minutes on two
-# cores.
+# samples, 11 samples, ambient occlusion, both packet widths, tiles of 64 (the default), 13, 12, 7 and 6) at
+# 320×180, the default scene and the Cornell box at three more sizes, and 12 sun studies (6 option sets × 2 scenes,
+# every file they write), with both binaries, and compares each output byte for byte (JSON files with the output
+# folder's path masked). Where the shared scenes folder (../shared/scenes) is present, also its glTF and OBJ models
+# (textures, wrap modes, alpha, instancing) under 3 option sets. Prints what differs; exits 1 if anything does.
+# Takes about 3 minutes on two cores.
 set -euo pipefail
 [[ $# -eq 2 ]] || { echo "usage: $0 A_PHONGRT B_PHONGRT" >&2; exit 2; }
 a=$1 b=$2

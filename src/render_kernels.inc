@@ -44,14 +44,13 @@ __m512 vec4_row(__m512 r, __m512 g, __m512 b, __m512 a) {
 // same operations (sum + (hit ? colour : background), coverage 1 or 0; at one sample the sum is 0) on all sixteen
 // lanes at once, and a pixel row of four (R, G, B, coverage), one cache line, per store. Measured
 // (docs/performance.md, thirty-second session): frames without AOVs 1-3% faster than the SSE2 form's sixteen
-// 16-byte stores. The other layers keep the SSE2 form: written this way too (a Vec3 layer's row as a 32- and a
-// 16-byte store) the all-AOV frames of the Duck and SheenCloth came out 4% slower, and with masked 48-byte stores
-// 10-18% slower.
-// Always inlined: called from two places (the beauty-only blocks and write_block_values_16), g++ made it a call, and
-// the frames without AOVs 1% slower.
+// 16-byte stores. Written this way into the frame's film, the other layers had made the all-AOV frames slower (a Vec3
+// row as a 32- and a 16-byte store: the Duck and SheenCloth 4%; as a masked 48-byte store 10-18%); into the tile's
+// own film, at one sample, they are (write_block_values_16, thirty-fourth session). Always inlined: with that second
+// caller g++ made it a call, and the frames without AOVs 1% slower.
 template <bool Fresh>
-[[gnu::always_inline]] inline void add_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded, const int32_t* covered,
-                   Color background) {
+[[gnu::always_inline]] inline void add_beauty_16(float* beauty, size_t row, const ShadedBatch<16>& shaded,
+                                                 const int32_t* covered, Color background) {
   const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
   const __m512 zero = _mm512_setzero_ps();
   __m512 c[3];
@@ -95,7 +94,9 @@ inline void store_scalar_rows(float* at, size_t row, __m512 v) {
 }
 
 // add_block_sums<16, true> of a block with some lane covered, in AVX-512: the same operations, sixteen lanes at once
-// (0 + value where a lane hit, 0 where not; the nearer occluder against none), and a pixel row per store.
+// (0 + value where a lane hit, 0 where not; the nearer occluder against none), and a pixel row per store. Into the
+// tile's own film (L1) this is 2-7% faster for all-AOV frames than the SSE2 form's shuffles, selects and 16-byte
+// stores (docs/performance.md, thirty-fourth session).
 void write_block_values_16(const BlockLayers& to, size_t corner, const ShadedBatch<16>& shaded, const int32_t* covered,
                            Color background, size_t lights) {
   add_beauty_16<true>(to.beauty + 4 * corner, to.row, shaded, covered, background);
@@ -116,7 +117,8 @@ void write_block_values_16(const BlockLayers& to, size_t corner, const ShadedBat
     vec3(to.light_diffuse, light.diffuse, l * to.light);
     vec3(to.light_specular, light.specular, l * to.light);
     if (to.light_visibility) {
-      store_scalar_rows(to.light_visibility + at, to.row, _mm512_maskz_add_ps(on, zero, _mm512_loadu_ps(light.visibility)));
+      const __m512 visibility = _mm512_maskz_add_ps(on, zero, _mm512_loadu_ps(light.visibility));
+      store_scalar_rows(to.light_visibility + at, to.row, visibility);
     }
     if (to.light_occluder) {  // hit, blocked, and nearer than none (+∞)
       const __m512i none = _mm512_set1_epi32(static_cast<int>(kNoId));
@@ -244,7 +246,8 @@ void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& 
 #if PHONGRT_KERNELS_AVX512
 // write_data_block<16> at one sample, in AVX-512: the same values (lanes that hit nothing: zero normal and position,
 // infinite depth, no ids), sixteen lanes at once and a pixel row per store.
-void write_data_values_16(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered, const float* depth) {
+void write_data_values_16(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered,
+                          const float* depth) {
   const AovSet aovs = film.aovs;
   const size_t row = film.width;
   const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));

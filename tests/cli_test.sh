@@ -270,8 +270,9 @@ else
   [[ -s "$tmp/run.ckpt" ]] || fail "an interrupted render left no checkpoint"
   expect_exit 2 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt" --seed 7; expect_one_error_line
   grep -q 'different scene or different settings' "$tmp/err" || fail "a foreign checkpoint was not refused: $(cat "$tmp/err")"
-  expect_exit 2 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt" --tile-size 16; expect_one_error_line
-  grep -q 'resume with --tile-size 64' "$tmp/err" || fail "a checkpoint of other tiles was not refused by name: $(cat "$tmp/err")"
+  expect_exit 2 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt" --tile-size 16
+  expect_one_error_line
+  grep -q 'resume with --tile-size 64' "$tmp/err" || fail "other tiles' checkpoint not named: $(cat "$tmp/err")"
   expect_exit 0 "$phongrt" "${long[@]}" -o "$tmp/stopped.png" --resume "$tmp/run.ckpt"
   expect_exit 0 "$phongrt" "${long[@]}" -o "$tmp/whole.png"
   cmp -s "$tmp/stopped.png" "$tmp/whole.png" || fail "the resumed render differs from an uninterrupted one"

@@ -54,7 +54,9 @@ struct RenderOptions {
   AovSet aovs;
   std::function<void(const RenderProgress&)> progress;  ///< called at most every progress_interval and at the end
   double progress_interval_seconds = 0.1;               ///< 0: after every tile
-  const std::atomic<bool>* cancel = nullptr;            ///< set it to stop: tiles in flight stop at their next group of packets
+  /// Set it to stop: tiles not begun are skipped, tiles in flight stop at their next group of packets (and are not
+  /// reported done in tile_state).
+  const std::atomic<bool>* cancel = nullptr;
   /// Optional per-tile state (tile_count() entries, row-major): tiles already 1 are skipped (the film holds
   /// them, e.g. from a checkpoint); each finished tile is set to 1 after its pixels are written (release
   /// order), so a reader that sees a 1 (acquire) may copy that tile's pixels.
