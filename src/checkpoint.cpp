@@ -5,6 +5,7 @@
 
 #include "phongrt/error.h"
 #include "phongrt/image_io.h"
+#include "film_layers.h"
 
 #include <atomic>
 #include <cstring>
@@ -49,12 +50,10 @@ void hash_texture_ref(Hasher& h, const TextureRef& r) {
   h.add(r.texture), h.add(r.texcoord), h.add(r.wrap_s), h.add(r.wrap_t), h.add(r.uv_transform);
 }
 
-// The film's buffers in file order, as (pointer, bytes) pairs; absent AOVs are empty.
-template <typename F>
-void for_each_buffer(F&& f, Film& film) {
-  f(film.beauty), f(film.ambient), f(film.emission), f(film.normal), f(film.position), f(film.albedo);
-  f(film.depth), f(film.object_id), f(film.primitive_id), f(film.material_id);
-  f(film.light_diffuse), f(film.light_specular), f(film.light_visibility), f(film.light_occluder);
+// f(buffer) for each of the film's buffers in file order (for_each_layer's); absent AOVs are empty.
+template <typename FilmT, typename F>
+void for_each_buffer(FilmT& film, F&& f) {
+  for_each_layer(film, [&](auto layer, size_t) { f(film.*layer); });
 }
 
 }  // namespace
@@ -107,22 +106,16 @@ Checkpoint snapshot_checkpoint(const Film& film, const std::vector<uint8_t>& til
     const int x0 = static_cast<int>(t % tiles_x) * tile_size, y0 = static_cast<int>(t / tiles_x) * tile_size;
     const int x1 = std::min(x0 + tile_size, film.width), y1 = std::min(y0 + tile_size, film.height);
     Film& out = checkpoint.film;
-    const auto copy = [&](auto& dst, const auto& src) {
-      if (src.empty()) return;
-      const size_t layers = src.size() / pixels;
-      for (size_t l = 0; l < layers; ++l) {
+    for_each_layer(film, [&](auto layer, size_t planes) {
+      const auto& src = film.*layer;
+      auto& dst = out.*layer;
+      for (size_t l = 0; l < (src.empty() ? 0 : planes); ++l) {
         for (int y = y0; y < y1; ++y) {
           const size_t row = l * pixels + film.index(x0, y);
           std::copy(src.begin() + row, src.begin() + row + (x1 - x0), dst.begin() + row);
         }
       }
-    };
-    copy(out.beauty, film.beauty), copy(out.ambient, film.ambient), copy(out.emission, film.emission);
-    copy(out.normal, film.normal), copy(out.position, film.position), copy(out.albedo, film.albedo);
-    copy(out.depth, film.depth), copy(out.object_id, film.object_id), copy(out.primitive_id, film.primitive_id);
-    copy(out.material_id, film.material_id), copy(out.light_diffuse, film.light_diffuse);
-    copy(out.light_specular, film.light_specular), copy(out.light_visibility, film.light_visibility);
-    copy(out.light_occluder, film.light_occluder);
+    });
   }
   return checkpoint;
 }
@@ -137,13 +130,11 @@ void write_checkpoint(const std::string& path, const Checkpoint& checkpoint) {
     put(int32_t(checkpoint.tile_size)), put(film.aovs.bits), put(uint32_t(film.light_count));
     put(uint64_t(checkpoint.tile_state.size()));
     out.write(reinterpret_cast<const char*>(checkpoint.tile_state.data()), static_cast<std::streamsize>(checkpoint.tile_state.size()));
-    for_each_buffer(
-        [&](const auto& buffer) {
-          const uint64_t bytes = buffer.size() * sizeof(buffer[0]);
-          put(bytes);
-          out.write(reinterpret_cast<const char*>(buffer.data()), static_cast<std::streamsize>(bytes));
-        },
-        const_cast<Film&>(film));
+    for_each_buffer(film, [&](const auto& buffer) {
+      const uint64_t bytes = buffer.size() * sizeof(buffer[0]);
+      put(bytes);
+      out.write(reinterpret_cast<const char*>(buffer.data()), static_cast<std::streamsize>(bytes));
+    });
     out.close();
     if (!out) throw Error(path, "", "cannot write the checkpoint", ErrorKind::output);
   });
@@ -189,15 +180,13 @@ Checkpoint read_checkpoint(const std::string& path) {
   AovSet aovs;
   aovs.bits = aov_bits;
   checkpoint.film = make_film(width, height, aovs, lights);
-  for_each_buffer(
-      [&](auto& buffer) {
-        uint64_t bytes;
-        get(bytes);
-        if (bytes != buffer.size() * sizeof(buffer[0])) fail("buffer size does not match the header");
-        in.read(reinterpret_cast<char*>(buffer.data()), static_cast<std::streamsize>(bytes));
-        if (!in) fail("truncated");
-      },
-      checkpoint.film);
+  for_each_buffer(checkpoint.film, [&](auto& buffer) {
+    uint64_t bytes;
+    get(bytes);
+    if (bytes != buffer.size() * sizeof(buffer[0])) fail("buffer size does not match the header");
+    in.read(reinterpret_cast<char*>(buffer.data()), static_cast<std::streamsize>(bytes));
+    if (!in) fail("truncated");
+  });
   if (in.peek() != std::char_traits<char>::eof()) fail("trailing bytes");
   return checkpoint;
 }

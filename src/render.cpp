@@ -4,6 +4,7 @@
 
 #include "phongrt/error.h"
 #include "phongrt/sampling.h"
+#include "film_layers.h"
 #include "huge_pages.h"
 #include "isa_target.h"
 #include "prefetch.h"
@@ -23,18 +24,6 @@ namespace phongrt {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Calls f(layer, count) for every layer member of Film (a pointer to it) with the count of its per-pixel planes:
-// one per light for the per-light layers, else one. A layer the film lacks is an empty vector.
-template <typename F>
-void for_each_layer(const Film& film, F&& f) {
-  f(&Film::beauty, size_t{1});
-  f(&Film::ambient, size_t{1}), f(&Film::emission, size_t{1}), f(&Film::normal, size_t{1});
-  f(&Film::position, size_t{1}), f(&Film::albedo, size_t{1}), f(&Film::depth, size_t{1});
-  f(&Film::object_id, size_t{1}), f(&Film::primitive_id, size_t{1}), f(&Film::material_id, size_t{1});
-  f(&Film::light_diffuse, film.light_count), f(&Film::light_specular, film.light_count);
-  f(&Film::light_visibility, film.light_count), f(&Film::light_occluder, film.light_count);
-}
 
 // One plane of a film layer (one light's, for the per-light layers) and the same plane of the tile kernel's stage:
 // where each starts, and the bytes of one pixel's value.
