@@ -278,7 +278,8 @@ TEST(Render, TilesWrittenStraightToTheFilmMatchTilesAveragedFromSums) {
   // them to its sums and averages those into the film. Every layer must get the same bits either way. Tiles of 16
   // at 96×64 are all written straight, each row of a layer in whole cache lines; at 98×66 the film's rows start
   // inside a line, and the tiles at the right and bottom edges (2 pixels wide or tall) take the sums; tiles of 12
-  // start inside a line in every layer; tiles of 13 never divide into blocks.
+  // start inside a line in every layer; tiles of 64 (the default) at 96×64 are a 64×64 and a 32×64 one; tiles of
+  // 13 never divide into blocks.
   const Scene scene = make_default_scene();
   const Accel accel(scene);
   for (const int packet_width : {8, 16}) {
@@ -288,7 +289,7 @@ TEST(Render, TilesWrittenStraightToTheFilmMatchTilesAveragedFromSums) {
       options.packet_width = packet_width;
       options.tile_size = 13;
       const Film summed = render(scene, accel, scene.cameras[0], options);
-      for (const int tile : {16, 12}) {
+      for (const int tile : {16, 12, 64}) {
         options.tile_size = tile;
         const Film straight = render(scene, accel, scene.cameras[0], options);
         EXPECT_EQ(test::first_difference(straight, summed), "")
