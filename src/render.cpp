@@ -15,6 +15,7 @@
 
 #include <chrono>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <mutex>
@@ -129,9 +130,16 @@ Vec2 filtered_offset(const RenderOptions& options, Vec2 u) {
   return Vec2(0.5f) + r * Vec2(std::cos(phi), std::sin(phi));
 }
 
+// Sets v's first n values to `value`. A Vec3 or Vec4 of equal components (every use: zeros) goes as the layer's
+// floats, which the compiler fills by vector stores; std::fill of a glm vector stores one float at a time, and at
+// several samples per pixel clearing a tile's sums that way was about a tenth of the tile kernel's profile.
 template <typename T, typename A>
 void fill_prefix(std::vector<T, A>& v, size_t n, T value) {
-  if (!v.empty()) std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
+  if (v.empty()) return;
+  if constexpr (std::is_same_v<T, Vec3> || std::is_same_v<T, Vec4>) {
+    if (value == T(value.x)) return static_cast<void>(std::fill_n(&v[0].x, n * T::length(), value.x));
+  }
+  std::fill(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), value);
 }
 
 // Where the samples of a whole block go, as pointers to the first pixel's floats (or ids) of each layer, null where

@@ -75,22 +75,55 @@ __m512 vec3_row(__m512 x, __m512 y, __m512 z) {
   return _mm512_mask_permutexvar_ps(_mm512_permutex2var_ps(x, xy, y), 0x0924, from_z, z);
 }
 
-// A 4×4 block's Vec3 layer, lane 4R + j at pixel j of row R: `at` is the block's corner, `row` floats apart.
-inline void store_vec3_rows(float* at, size_t row, __m512 x, __m512 y, __m512 z) {
-  _mm512_mask_storeu_ps(at, 0x0FFF, vec3_row<0>(x, y, z));
-  _mm512_mask_storeu_ps(at + row, 0x0FFF, vec3_row<1>(x, y, z));
-  _mm512_mask_storeu_ps(at + 2 * row, 0x0FFF, vec3_row<2>(x, y, z));
-  _mm512_mask_storeu_ps(at + 3 * row, 0x0FFF, vec3_row<3>(x, y, z));
+// The mask of a Vec3 row's twelve floats (vec3_row) from its four pixels' bits: bit j to bits 3j, 3j + 1, 3j + 2.
+constexpr std::array<__mmask16, 16> kVec3RowMasks = [] {
+  std::array<__mmask16, 16> masks{};
+  for (int bits = 0; bits < 16; ++bits) {
+    for (int j = 0; j < 4; ++j) masks[bits] |= (bits >> j & 1) ? 7 << 3 * j : 0;
+  }
+  return masks;
+}();
+
+// The mask of row R's pixels of a block's lanes `lanes` (lane 4R + j at pixel j of row R), as a Vec3 row's floats.
+inline __mmask16 vec3_row_mask(__mmask16 lanes, int r) { return kVec3RowMasks[(lanes >> 4 * r) & 0xF]; }
+
+// A 4×4 block's Vec3 layer, lane 4R + j at pixel j of row R: `at` is the block's corner, `row` floats apart. Only
+// the pixels of `lanes` are written.
+inline void store_vec3_rows(float* at, size_t row, __m512 x, __m512 y, __m512 z, __mmask16 lanes = 0xFFFF) {
+  _mm512_mask_storeu_ps(at, vec3_row_mask(lanes, 0), vec3_row<0>(x, y, z));
+  _mm512_mask_storeu_ps(at + row, vec3_row_mask(lanes, 1), vec3_row<1>(x, y, z));
+  _mm512_mask_storeu_ps(at + 2 * row, vec3_row_mask(lanes, 2), vec3_row<2>(x, y, z));
+  _mm512_mask_storeu_ps(at + 3 * row, vec3_row_mask(lanes, 3), vec3_row<3>(x, y, z));
+}
+
+// Adds a packet's (x, y, z) to a block's Vec3 sums where `lanes` are set: sum + value, the rest left as they are.
+inline void add_vec3_rows(float* at, size_t row, __m512 x, __m512 y, __m512 z, __mmask16 lanes) {
+  const auto add = [&](float* sum, __mmask16 mask, __m512 value) {
+    _mm512_mask_storeu_ps(sum, mask, _mm512_add_ps(_mm512_maskz_loadu_ps(mask, sum), value));
+  };
+  add(at, vec3_row_mask(lanes, 0), vec3_row<0>(x, y, z));
+  add(at + row, vec3_row_mask(lanes, 1), vec3_row<1>(x, y, z));
+  add(at + 2 * row, vec3_row_mask(lanes, 2), vec3_row<2>(x, y, z));
+  add(at + 3 * row, vec3_row_mask(lanes, 3), vec3_row<3>(x, y, z));
 }
 
 // The same for a layer of one 4-byte value a pixel.
-inline void store_scalar_rows(float* at, size_t row, __m512 v) {
+inline void store_scalar_rows(float* at, size_t row, __m512 v, __mmask16 lanes = 0xFFFF) {
   // Row R's lanes by a masked store 4R floats before its pixels (rows are at least 4 pixels apart, so that address
   // is inside the layer; g++ 12 warns inside its own lane-extracting intrinsics).
-  _mm512_mask_storeu_ps(at, 0x000F, v);
-  _mm512_mask_storeu_ps(at + row - 4, 0x00F0, v);
-  _mm512_mask_storeu_ps(at + 2 * row - 8, 0x0F00, v);
-  _mm512_mask_storeu_ps(at + 3 * row - 12, 0xF000, v);
+  _mm512_mask_storeu_ps(at, lanes & 0x000F, v);
+  _mm512_mask_storeu_ps(at + row - 4, lanes & 0x00F0, v);
+  _mm512_mask_storeu_ps(at + 2 * row - 8, lanes & 0x0F00, v);
+  _mm512_mask_storeu_ps(at + 3 * row - 12, lanes & 0xF000, v);
+}
+
+// A block's values of a layer of one 4-byte value a pixel, lane 4R + j from pixel j of row R (the loads that
+// store_scalar_rows' stores mirror).
+inline __m512 load_scalar_rows(const float* at, size_t row) {
+  __m512 v = _mm512_maskz_loadu_ps(0x000F, at);
+  v = _mm512_mask_loadu_ps(v, 0x00F0, at + row - 4);
+  v = _mm512_mask_loadu_ps(v, 0x0F00, at + 2 * row - 8);
+  return _mm512_mask_loadu_ps(v, 0xF000, at + 3 * row - 12);
 }
 
 // add_block_sums<16, true> of a block with some lane covered, in AVX-512: the same operations, sixteen lanes at once
@@ -128,6 +161,44 @@ void write_block_values_16(const BlockLayers& to, size_t corner, const ShadedBat
           _mm512_cmp_ps_mask(_mm512_loadu_ps(light.occluder_distance), _mm512_set1_ps(kInfinity), _CMP_LT_OS);
       store_scalar_rows(reinterpret_cast<float*>(to.light_occluder + at), to.row,
                         _mm512_castsi512_ps(_mm512_mask_mov_epi32(none, nearer, id)));
+    }
+  }
+}
+
+// add_block_sums<16, false> of a block with some lane covered (several samples per pixel), in AVX-512: the same
+// operations (sum + value where a lane hit; the nearer occluder than the pixel's so far), sixteen lanes at once and a
+// pixel row per load and store, where the SSE2 form takes four rows of shuffles, selects and 16-byte stores. With
+// write_data_samples_16, all-AOV frames at four samples 1.4-5% faster (docs/performance.md, thirty-fifth session).
+void add_block_samples_16(const BlockLayers& to, size_t corner, const ShadedBatch<16>& shaded, const int32_t* covered,
+                          Color background, size_t lights) {
+  add_beauty_16<false>(to.beauty + 4 * corner, to.row, shaded, covered, background);
+  const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
+  const auto vec3 = [&](float* layer, const float (&v)[3][16], size_t offset) {
+    if (!layer) return;
+    add_vec3_rows(layer + 3 * (offset + corner), 3 * to.row, _mm512_loadu_ps(v[0]), _mm512_loadu_ps(v[1]),
+                  _mm512_loadu_ps(v[2]), on);
+  };
+  vec3(to.ambient, shaded.ambient, 0);
+  vec3(to.emission, shaded.emission, 0);
+  vec3(to.albedo, shaded.albedo, 0);
+  for (size_t l = 0; shaded.lights && l < lights; ++l) {
+    const LightLanes<16>& light = shaded.lights[l];
+    const size_t at = l * to.light + corner;
+    vec3(to.light_diffuse, light.diffuse, l * to.light);
+    vec3(to.light_specular, light.specular, l * to.light);
+    if (to.light_visibility) {
+      float* sum = to.light_visibility + at;
+      store_scalar_rows(sum, to.row, _mm512_add_ps(load_scalar_rows(sum, to.row), _mm512_loadu_ps(light.visibility)),
+                        on);
+    }
+    if (to.light_occluder) {  // hit, blocked, and nearer than the pixel's nearest so far
+      const __m512 distance = _mm512_loadu_ps(light.occluder_distance);
+      const __m512i id = _mm512_loadu_si512(light.occluder);
+      const __mmask16 blocked = _mm512_cmpneq_epi32_mask(id, _mm512_set1_epi32(static_cast<int>(kNoId)));
+      const __mmask16 nearer =
+          on & blocked & _mm512_cmp_ps_mask(distance, load_scalar_rows(to.occluder_distance + at, to.row), _CMP_LT_OS);
+      store_scalar_rows(to.occluder_distance + at, to.row, distance, nearer);
+      store_scalar_rows(reinterpret_cast<float*>(to.light_occluder + at), to.row, _mm512_castsi512_ps(id), nearer);
     }
   }
 }
@@ -191,6 +262,7 @@ void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& 
   if (!any) return add_sky_block_sums<W, Fresh>(to, corner, background, lights);
 #if PHONGRT_KERNELS_AVX512
   if constexpr (W == 16 && Fresh) return write_block_values_16(to, corner, shaded, covered, background, lights);
+  if constexpr (W == 16 && !Fresh) return add_block_samples_16(to, corner, shaded, covered, background, lights);
 #endif
   for (int r = 0; r < W / BW; ++r) {
     const size_t p = corner + static_cast<size_t>(r) * to.row;
@@ -244,30 +316,52 @@ void add_block_sums(const BlockLayers& to, size_t corner, const ShadedBatch<W>& 
 }
 
 #if PHONGRT_KERNELS_AVX512
-// write_data_block<16> at one sample, in AVX-512: the same values (lanes that hit nothing: zero normal and position,
-// infinite depth, no ids), sixteen lanes at once and a pixel row per store.
-void write_data_values_16(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered,
-                          const float* depth) {
+// write_data_block<16> in AVX-512: the same values (lanes that hit nothing: zero normal and position, infinite depth,
+// no ids), sixteen lanes at once and a pixel row per store, for the pixels of `lanes` (at one sample, every one).
+// Always inlined, as add_beauty_16 is: with its second caller (write_data_samples_16) g++ made it a call in the
+// one-sample path too.
+[[gnu::always_inline]] inline void write_data_values_16(Film& film, size_t corner, const SurfaceLanes& s,
+                                                        const int32_t* covered, const float* depth,
+                                                        __mmask16 lanes = 0xFFFF) {
   const AovSet aovs = film.aovs;
   const size_t row = film.width;
   const __mmask16 on = _mm512_test_epi32_mask(_mm512_loadu_si512(covered), _mm512_set1_epi32(-1));
   const auto vec3 = [&](FilmLayer<Vec3>& layer, const float (&v)[3][kMaxLanes]) {
     store_vec3_rows(&layer[corner].x, 3 * row, _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[0])),
-                    _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[1])), _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[2])));
+                    _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[1])), _mm512_maskz_mov_ps(on, _mm512_loadu_ps(v[2])),
+                    lanes);
   };
   const auto id = [&](FilmLayer<uint32_t>& layer, const uint32_t* v) {
     const __m512i ids = _mm512_mask_mov_epi32(_mm512_set1_epi32(static_cast<int>(kNoId)), on, _mm512_loadu_si512(v));
-    store_scalar_rows(reinterpret_cast<float*>(&layer[corner]), row, _mm512_castsi512_ps(ids));
+    store_scalar_rows(reinterpret_cast<float*>(&layer[corner]), row, _mm512_castsi512_ps(ids), lanes);
   };
   if (aovs.has(Aov::normal)) vec3(film.normal, s.shading_normal);
   if (aovs.has(Aov::position)) vec3(film.position, s.position);
   if (aovs.has(Aov::depth)) {
     const __m512 far = _mm512_set1_ps(std::numeric_limits<float>::infinity());
-    store_scalar_rows(&film.depth[corner], row, _mm512_mask_mov_ps(far, on, _mm512_loadu_ps(depth)));
+    store_scalar_rows(&film.depth[corner], row, _mm512_mask_mov_ps(far, on, _mm512_loadu_ps(depth)), lanes);
   }
   if (aovs.has(Aov::object_id)) id(film.object_id, s.object);
   if (aovs.has(Aov::primitive_id)) id(film.primitive_id, s.primitive);
   if (aovs.has(Aov::material_id)) id(film.material_id, s.material);
+}
+
+// write_data_block<16> with several samples per pixel, in AVX-512: a lane's sample gives its pixel's data where it is
+// the nearest to the pixel's centre so far (glm::length(offset − 0.5): the same operations), sixteen lanes at once,
+// where the SSE2 form waits on a square root and a branch for each row of four.
+void write_data_samples_16(Film& film, size_t corner, const SurfaceLanes& s, const int32_t* covered,
+                           const float* depth, const Vec2* offset, float* centre, size_t tile_w) {
+  const __m512 low = _mm512_loadu_ps(&offset[0].x), high = _mm512_loadu_ps(&offset[8].x);  // (x, y) of lanes 0-7, 8-15
+  const __m512i xs = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  const __m512i ys = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
+  const __m512 half = _mm512_set1_ps(0.5f);
+  const __m512 dx = _mm512_sub_ps(_mm512_permutex2var_ps(low, xs, high), half);
+  const __m512 dy = _mm512_sub_ps(_mm512_permutex2var_ps(low, ys, high), half);
+  const __m512 d = _mm512_maskz_sqrt_ps(0xFFFF, _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)));
+  const __mmask16 take = _mm512_cmp_ps_mask(d, load_scalar_rows(centre, tile_w), _CMP_LT_OS);
+  if (take == 0) return;
+  store_scalar_rows(centre, tile_w, d, take);
+  write_data_values_16(film, corner, s, covered, depth, take);
 }
 #endif
 
@@ -282,6 +376,7 @@ void write_data_block(Film& film, size_t corner, const SurfaceLanes& s, const in
 #if PHONGRT_KERNELS_AVX512
   if constexpr (W == 16) {
     if (!offset) return write_data_values_16(film, corner, s, covered, depth);
+    return write_data_samples_16(film, corner, s, covered, depth, offset, centre, tile_w);
   }
 #endif
   constexpr int BW = 4;
@@ -688,11 +783,12 @@ bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   if (!direct) {
     // Sums → averages, in place in the stage, then every layer's rows out to the film.
     const float weight = 1.0f / static_cast<float>(spp);
-    const auto average = [&](auto& sums, size_t planes) {
+    const auto average = [&](auto& sums, size_t planes) {  // (each float of a row: a loop that vectorises)
+      constexpr size_t floats = sizeof(sums[0]) / sizeof(float);
       for (size_t l = 0; l < (sums.empty() ? 0 : planes); ++l) {
         for (int y = 0; y < y1 - y0; ++y) {
-          auto* row = sums.data() + l * tile_stride + stage.index(0, y);
-          for (int x = 0; x < tile_w; ++x) row[x] = row[x] * weight;
+          float* row = reinterpret_cast<float*>(sums.data() + l * tile_stride + stage.index(0, y));
+          for (size_t i = 0; i < floats * static_cast<size_t>(tile_w); ++i) row[i] = row[i] * weight;
         }
       }
     };
