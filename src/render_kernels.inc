@@ -590,11 +590,11 @@ template <int W>
   if (job.prefetch_hits) prefetch_index_rows<W>(job.scene, t.instance, t.primitive);
 }
 
-// Renders (or records) the tile [x0, x1) × [y0, y1). False: options.cancel was set before it was done, and it
-// stopped at the next group of packets (a 64-pixel tile at many samples takes seconds); its film pixels are then
-// partly written.
-template <int W>
-bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+// render_tile, in one of its two forms: `Direct`, a tile of whole blocks at one sample that writes values, not sums
+// (see below), or every other tile. Two functions, so that each is compiled without the other's code: a change to
+// one had moved the other's speed by 1-4% (docs/performance.md, thirty-fifth session).
+template <int W, bool Direct>
+bool render_tile_as(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
   const RenderOptions& options = job.options;
   const Scene& scene = job.scene;
   Film& film = *job.film;
@@ -620,12 +620,12 @@ bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   // (docs/performance.md, thirty-third session) against each block's stores going straight to the film behind a
   // prefetch of its lines: all-AOV frames at one sample 4-10% faster at 1920×1080 on two threads, 2-5% at 960×540
   // on one; at four samples 1-4% faster.
-  const bool direct = spp == 1 && tile_w % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
+  constexpr bool direct = Direct;  // spp == 1, whole blocks, no hits recorded (render_tile)
   const bool staged = !direct || layers;
   const BlockLayers sums = staged ? stage_layers(scratch) : film_layers(film);
 
   // Clear the tile's sums.
-  if (!direct) {
+  if constexpr (!direct) {
     fill_prefix(stage.beauty, tile_span, Vec4(0.0f));
     fill_prefix(stage.ambient, tile_span, Color(0.0f));
     fill_prefix(stage.emission, tile_span, Color(0.0f));
@@ -722,7 +722,7 @@ bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
       // the stage's first block row, which then stays in L1 (all the tile's rows made the Duck's all-AOV frames 2%
       // slower).
       const size_t corner = stage.index(bx - x0, direct ? 0 : by - y0);
-      if (direct) {
+      if constexpr (direct) {
         add_block_sums<W, true>(sums, staged ? corner : film.index(bx, by), shaded, batch.active.lanes, job.background,
                                 per_light ? lights : 0);
       } else {
@@ -780,7 +780,7 @@ bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   }
 
   if (job.record) return true;
-  if (!direct) {
+  if constexpr (!direct) {
     // Sums → averages, in place in the stage, then every layer's rows out to the film.
     const float weight = 1.0f / static_cast<float>(spp);
     const auto average = [&](auto& sums, size_t planes) {  // (each float of a row: a loop that vectorises)
@@ -800,6 +800,17 @@ bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratc
   }
   if (staged) _mm_sfence();  // the streamed lines are in memory before the tile is reported done
   return true;
+}
+
+// Renders (or records) the tile [x0, x1) × [y0, y1). False: options.cancel was set before it was done, and it
+// stopped at the next group of packets (a 64-pixel tile at many samples takes seconds); its film pixels are then
+// partly written.
+template <int W>
+bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+  constexpr int BW = 4, BH = W / 4;  // a packet's block
+  const bool direct = job.options.spp == 1 && (x1 - x0) % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
+  return direct ? render_tile_as<W, true>(job, x0, y0, x1, y1, scratch)
+                : render_tile_as<W, false>(job, x0, y0, x1, y1, scratch);
 }
 
 }  // namespace PHONGRT_KERNELS
