@@ -804,9 +804,10 @@ bool render_tile_as(const Job& job, int x0, int y0, int x1, int y1, Scratch& scr
 
 // Renders (or records) the tile [x0, x1) × [y0, y1). False: options.cancel was set before it was done, and it
 // stopped at the next group of packets (a 64-pixel tile at many samples takes seconds); its film pixels are then
-// partly written.
+// partly written. (Never inlined: a function of its own in both kernels, whose inclusive cost is the render loop's
+// in bench/count_work.sh.)
 template <int W>
-bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
+[[gnu::noinline]] bool render_tile(const Job& job, int x0, int y0, int x1, int y1, Scratch& scratch) {
   constexpr int BW = 4, BH = W / 4;  // a packet's block
   const bool direct = job.options.spp == 1 && (x1 - x0) % BW == 0 && (y1 - y0) % BH == 0 && !job.record;
   return direct ? render_tile_as<W, true>(job, x0, y0, x1, y1, scratch)

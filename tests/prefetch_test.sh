@@ -22,8 +22,10 @@ if ! grep -q '^t0 .*<.*\(prefetch_index_rows<16>\|trace_packet<16>\)' <<<"$count
   failures=$((failures + 1))
 fi
 for kernels in baseline_kernels avx512_kernels; do
-  if ! grep -q "^nt .*<.*${kernels}::\(stream_bytes\|stream_stage_rows\|render_tile<16>\)" <<<"$counts"; then
-    echo "FAIL: no movntps in ${kernels}' stream_bytes, stream_stage_rows or render_tile<16>: the film is not streamed"
+  streaming="stream_bytes\|stream_stage_rows\|render_tile<16>\|render_tile_as<16, "
+  if ! grep -q "^nt .*<.*${kernels}::\($streaming\)" <<<"$counts"; then
+    echo "FAIL: no movntps in ${kernels}' stream_bytes, stream_stage_rows or render_tile(_as)<16>: the film is not" \
+      "streamed"
     failures=$((failures + 1))
   fi
 done
