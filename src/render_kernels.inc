@@ -11,8 +11,9 @@ namespace PHONGRT_KERNELS {
 // The block writers below (the film's and the tile sums' stores of a whole 4×4 block) are SSE2 intrinsics, compiled
 // here once per instruction set: in the AVX-512 kernels the same operations come out VEX-encoded, three-operand,
 // without the register copies of the baseline form. Compiled once, for the baseline, they had made every all-AOV
-// frame 1–4% slower (docs/performance.md, thirty-second session). A block with the beauty alone has an AVX-512 form
-// of its own (add_beauty_16).
+// frame 1–4% slower (docs/performance.md, thirty-second session). Packets of 16 lanes have AVX-512 forms of their
+// own: the beauty alone (add_beauty_16), a block's values at one sample (write_block_values_16, write_data_values_16)
+// and its sums at several (add_block_samples_16, write_data_samples_16).
 
 // Four lanes' (x, y, z), one register per component, as the twelve floats of four Vec3 in a row (SSE2 shuffles).
 void interleave_vec3x4(__m128 x, __m128 y, __m128 z, __m128 (&out)[3]) {
@@ -168,7 +169,7 @@ void write_block_values_16(const BlockLayers& to, size_t corner, const ShadedBat
 // add_block_sums<16, false> of a block with some lane covered (several samples per pixel), in AVX-512: the same
 // operations (sum + value where a lane hit; the nearer occluder than the pixel's so far), sixteen lanes at once and a
 // pixel row per load and store, where the SSE2 form takes four rows of shuffles, selects and 16-byte stores. With
-// write_data_samples_16, all-AOV frames at four samples 1.4-5% faster (docs/performance.md, thirty-fifth session).
+// write_data_samples_16, all-AOV frames at four samples 2-10% faster (docs/performance.md, thirty-fifth session).
 void add_block_samples_16(const BlockLayers& to, size_t corner, const ShadedBatch<16>& shaded, const int32_t* covered,
                           Color background, size_t lights) {
   add_beauty_16<false>(to.beauty + 4 * corner, to.row, shaded, covered, background);
