@@ -5,7 +5,6 @@
 
 #include "phongrt/error.h"
 #include "phongrt/image_io.h"
-#include "film_layers.h"
 
 #include <atomic>
 #include <cstring>

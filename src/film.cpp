@@ -59,4 +59,16 @@ Film make_film(int width, int height, AovSet aovs, size_t light_count) {
   return film;
 }
 
+uint64_t film_pixel_bytes(AovSet aovs, size_t light_count) {
+  // A pixel of no light and of one: a hostile scene's millions of lights are counted, not allocated.
+  const auto bytes = [&](size_t lights) {
+    const Film one = make_film(1, 1, aovs, lights);
+    uint64_t sum = 0;
+    for_each_layer(one, [&](auto layer, size_t) { sum += (one.*layer).size() * sizeof((one.*layer)[0]); });
+    return sum;
+  };
+  const uint64_t unlit = bytes(0);
+  return unlit + static_cast<uint64_t>(light_count) * (bytes(1) - unlit);
+}
+
 }  // namespace phongrt

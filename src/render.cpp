@@ -4,7 +4,6 @@
 
 #include "phongrt/error.h"
 #include "phongrt/sampling.h"
-#include "film_layers.h"
 #include "huge_pages.h"
 #include "isa_target.h"
 #include "prefetch.h"

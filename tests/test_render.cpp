@@ -54,6 +54,19 @@ TEST(Film, EveryLayerStartsOnACacheLine) {
   check(test::render_scene(scene, scene.cameras[0], options), "render");
 }
 
+// By hand: beauty RGBA 16 bytes; ambient, emission, N, P and albedo 12 each; Z and three ids 4 each; a light's
+// diffuse and specular 12 each, visibility and occluder 4 each. The --max-memory estimates rest on this count.
+TEST(Film, PixelBytesCountEveryLayer) {
+  EXPECT_EQ(film_pixel_bytes(AovSet{}, 3), 16u);  // beauty only: no per-light layer, whatever the lights
+  EXPECT_EQ(film_pixel_bytes(AovSet::all(), 0), 16u + 5 * 12 + 4 * 4);
+  EXPECT_EQ(film_pixel_bytes(AovSet::all(), 1), 16u + 5 * 12 + 4 * 4 + 32);
+  EXPECT_EQ(film_pixel_bytes(AovSet::all(), 3), 16u + 5 * 12 + 4 * 4 + 3 * 32);
+  AovSet visibility;
+  visibility.add(Aov::light_visibility);
+  EXPECT_EQ(film_pixel_bytes(visibility, 2), 16u + 2 * 4);
+  EXPECT_EQ(film_pixel_bytes(AovSet::all(), size_t{1} << 32), 92u + (uint64_t{32} << 32));  // counted, not allocated
+}
+
 TEST(Render, SphereLitHeadOnMatchesTheModelAtTheCentrePixel) {
   // A vertex of the icosphere faces the camera exactly; the light comes from the camera's direction.
   Scene scene;

@@ -94,4 +94,21 @@ struct Film {
 /// Allocates the buffers of `aovs` for a width × height image with `light_count` lights.
 Film make_film(int width, int height, AovSet aovs, size_t light_count);
 
+/// Calls f(layer, planes) for every layer member of Film (a pointer to it) with the count of its per-pixel planes:
+/// one per light for the per-light layers, else one. A layer the film lacks is an empty vector. The one list of the
+/// layers, in one order: a checkpoint file's, and the one in which the render pairs a tile's own film with the
+/// frame's.
+template <typename F>
+void for_each_layer(const Film& film, F&& f) {
+  f(&Film::beauty, size_t{1});
+  f(&Film::ambient, size_t{1}), f(&Film::emission, size_t{1}), f(&Film::normal, size_t{1});
+  f(&Film::position, size_t{1}), f(&Film::albedo, size_t{1}), f(&Film::depth, size_t{1});
+  f(&Film::object_id, size_t{1}), f(&Film::primitive_id, size_t{1}), f(&Film::material_id, size_t{1});
+  f(&Film::light_diffuse, film.light_count), f(&Film::light_specular, film.light_count);
+  f(&Film::light_visibility, film.light_count), f(&Film::light_occluder, film.light_count);
+}
+
+/// Bytes a pixel of a film of `aovs` with `light_count` lights takes, over all its layers.
+uint64_t film_pixel_bytes(AovSet aovs, size_t light_count);
+
 }  // namespace phongrt

@@ -152,15 +152,9 @@ void print_aov_list() {
 // ---- preparing a render -------------------------------------------------------------------------------------
 
 
-// Bytes of the film and the per-thread tile scratch for these options.
+// Bytes of the film for these options.
 uint64_t film_bytes(const RenderOptions& o, size_t lights) {
-  const AovSet& a = o.aovs;
-  uint64_t per_pixel = sizeof(Vec4);
-  for (const Aov aov : {Aov::ambient, Aov::emission, Aov::normal, Aov::position, Aov::albedo}) per_pixel += a.has(aov) ? 12 : 0;
-  for (const Aov aov : {Aov::depth, Aov::object_id, Aov::primitive_id, Aov::material_id}) per_pixel += a.has(aov) ? 4 : 0;
-  per_pixel += lights * ((a.has(Aov::light_diffuse) ? 12 : 0) + (a.has(Aov::light_specular) ? 12 : 0) +
-                         (a.has(Aov::light_visibility) ? 4 : 0) + (a.has(Aov::light_occluder) ? 4 : 0));
-  return per_pixel * static_cast<uint64_t>(o.width) * static_cast<uint64_t>(o.height);
+  return film_pixel_bytes(o.aovs, lights) * static_cast<uint64_t>(o.width) * static_cast<uint64_t>(o.height);
 }
 
 struct Prepared {

@@ -98,15 +98,9 @@ void make_output_folder(const std::string& dir) {
   if (ec) throw Error(dir, "", "cannot create the output folder: " + ec.message(), ErrorKind::output);
 }
 
-// Bytes of one frame's film: a 1×1 film's buffers, times the pixels.
+// Bytes of one frame's film.
 uint64_t study_film_bytes(const RenderOptions& r, size_t lights) {
-  const Film one = make_film(1, 1, r.aovs, lights);
-  const auto bytes = [](const auto& v) { return static_cast<uint64_t>(v.size() * sizeof(v[0])); };
-  const uint64_t per_pixel = bytes(one.beauty) + bytes(one.ambient) + bytes(one.emission) + bytes(one.normal) +
-                             bytes(one.position) + bytes(one.albedo) + bytes(one.depth) + bytes(one.object_id) +
-                             bytes(one.primitive_id) + bytes(one.material_id) + bytes(one.light_diffuse) +
-                             bytes(one.light_specular) + bytes(one.light_visibility) + bytes(one.light_occluder);
-  return per_pixel * static_cast<uint64_t>(r.width) * static_cast<uint64_t>(r.height);
+  return film_pixel_bytes(r.aovs, lights) * static_cast<uint64_t>(r.width) * static_cast<uint64_t>(r.height);
 }
 
 // Writes the sun-hours PNG and warns, as compare does for its heatmap, when its legend has no text.
