@@ -1,7 +1,7 @@
 // phongrt_bench — the benchmark suite (docs/performance.md). Per scene: BVH build time, Mrays/s of the
 // renderer against the bare-Embree ceiling on the same rays (render / ceiling), with all AOVs on (also against
-// the ceiling of their closest-hit shadow queries), 1→2 thread scaling, ms per frame, and peak resident memory per
-// triangle (each scene measured in a child process). Measurements of one scene are interleaved frame by frame, each
+// the ceiling of their closest-hit shadow queries, and against that ceiling plus a plain write of the film's bytes),
+// 1→2 thread scaling, ms per frame, and peak resident memory per triangle (each scene measured in a child process). Measurements of one scene are interleaved frame by frame, each
 // timed frame after an untimed one of the same work, and medians are reported, because the machine is shared and
 // noisy. The largest real models in the shared scenes folder are measured like the procedural
 // scenes (file:PATH), and their glTF load throughput (parse + accessor decode, then BVH build) is timed. `--smoke`
@@ -17,10 +17,13 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <sys/resource.h>
+#include <emmintrin.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
@@ -92,6 +95,9 @@ struct Row {
   // name each shadow's occluder), where aov_ratio holds it against the any-hit queries of the render without AOVs.
   double aov_ceiling_ms = 0, aov_ceiling_ratio = 0, aov_ceiling_embree_share = 0, aov_ceiling_embree_ratio = 0;
   uint64_t blocked_any_hit = 0, blocked_closest_hit = 0;  // shadow rays found blocked by either kind of query
+  // The all-AOV film's bytes written once as one plain stream (FilmWrite), and the all-AOV render against the AOV
+  // ceiling plus that: against a ceiling that also stores what the render has to.
+  double film_write_ms = 0, aov_film_ceiling_ratio = 0;
   // The share of the ceiling's time inside Embree's calls (the rest sets its rays up, lane by lane), and the two
   // ratios against that part alone: render / Embree's time for the same rays, with AOVs off and with all AOVs.
   double ceiling_embree_share = 0, embree_ratio = 0, aov_embree_ratio = 0;
@@ -142,6 +148,58 @@ void measure_memory(const SceneSpec& spec, const Settings& settings, Row& row) {
   // Per triangle: what the scene, its BVH and a frame add to the program's own resident set.
   row.bytes_per_triangle = triangles ? (kib - baseline) * 1024.0 / static_cast<double>(triangles) : 0.0;
 }
+
+// The bytes a render of `film` has to store, written once as the plainest stream: each layer's storage in 1 MiB
+// pieces shared out over the threads, whole cache lines by 16-byte non-temporal stores (not read first; a layer
+// starts on a line). The values are the render's own: each layer's first 64 KiB, as the film holds them when this
+// is made, over and over, because this host's memory takes lines at a speed that depends on what they hold (the
+// all-AOV film of 1920×1080 in 1.9 ms as zeros, 3.1 ms as one float, 3.6-4.0 as varied floats: docs/performance.md,
+// thirty-sixth session). write() is the least time the memory takes for the film's traffic. It writes into the
+// film, which must keep its buffers while this lives (render() reuses a film's buffers that fit).
+class FilmWrite {
+ public:
+  explicit FilmWrite(Film& film) {
+    constexpr size_t kPiece = size_t{1} << 20, kSource = size_t{64} << 10;
+    for_each_layer(film, [&](auto layer, size_t) {
+      auto& values = film.*layer;
+      char* start = reinterpret_cast<char*>(values.data());
+      const size_t bytes = values.size() * sizeof(values[0]);
+      if (bytes == 0) return;
+      sources_.emplace_back(start, start + std::min(bytes, kSource));
+      for (size_t at = 0; at < bytes; at += kPiece) {
+        pieces_.push_back({start + at, std::min(kPiece, bytes - at), at, sources_.size() - 1});
+      }
+    });
+  }
+
+  void write(tbb::task_arena& arena) {
+    arena.execute([&] {
+      tbb::parallel_for(size_t{0}, pieces_.size(), [&](size_t i) {
+        const Piece& piece = pieces_[i];
+        const std::vector<char>& source = sources_[piece.source];
+        size_t done = 0;
+        for (; done + 64 <= piece.bytes; done += 64) {  // (a source shorter than 64 KiB is its whole layer)
+          const float* from = reinterpret_cast<const float*>(source.data() + (piece.offset + done) % source.size());
+          float* to = reinterpret_cast<float*>(piece.to + done);
+          for (int k = 0; k < 4; ++k) _mm_stream_ps(to + 4 * k, _mm_loadu_ps(from + 4 * k));
+        }
+        const size_t tail = (piece.offset + done) % source.size();
+        std::memcpy(piece.to + done, source.data() + tail, piece.bytes - done);
+        _mm_sfence();
+      });
+    });
+  }
+
+ private:
+  struct Piece {
+    char* to;
+    size_t bytes;
+    size_t offset;  // from the layer's start
+    size_t source;  // index into sources_
+  };
+  std::vector<std::vector<char>> sources_;
+  std::vector<Piece> pieces_;
+};
 
 Row measure(const SceneSpec& spec, const Settings& settings) {
   Row row;
@@ -224,6 +282,19 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
     row.blocked_any_hit = any_hit.blocked_shadow_rays;
     row.blocked_closest_hit = closest_hit.blocked_shadow_rays;
   }
+  // After the timed frames, not among them (its 257 MB at 1920×1080 are not to be what the next frame's work finds):
+  // the all-AOV film's bytes as one plain stream, `frames` writes timed after an untimed one.
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  FilmWrite film_write(aov_film);
+  std::vector<double> film_t;
+  for (int f = 0; f < settings.frames + 1; ++f) {
+    const auto start = Clock::now();
+    const double cpu_start = process_cpu_seconds();
+    film_write.write(arena);
+    const double seconds = settings.cpu_time ? process_cpu_seconds() - cpu_start
+                                             : std::chrono::duration<double>(Clock::now() - start).count();
+    if (f > 0) film_t.push_back(seconds);
+  }
   const double t_render = median(render_t), t_primary = median(primary_t), t_ceiling = median(ceiling_t);
   row.primary_rays = stats.primary_rays;
   row.shadow_rays = stats.shadow_rays;
@@ -248,6 +319,8 @@ Row measure(const SceneSpec& spec, const Settings& settings) {
   row.aov_ceiling_ratio = static_cast<double>(aov_stats.primary_rays + aov_stats.shadow_rays) / median(aov_t) /
                           (static_cast<double>(ceiling_aov_result.primary_rays + ceiling_aov_result.shadow_rays) /
                            t_aov_ceiling);
+  row.film_write_ms = 1e3 * median(film_t);
+  row.aov_film_ceiling_ratio = row.aov_ceiling_ratio * (row.aov_ceiling_ms + row.film_write_ms) / row.aov_ceiling_ms;
   row.aov_ceiling_embree_share = median(aov_shares);
   row.aov_ceiling_embree_ratio = row.aov_ceiling_ratio * row.aov_ceiling_embree_share;
   row.one_thread_ms = 1e3 * median(one_t);
@@ -269,16 +342,18 @@ void print_table(const std::vector<Row>& rows, const Settings& settings) {
              settings.cpu_time ? ", timed in process CPU seconds (ms/frame = CPU ms)" : "");
   fmt::print("| scene | triangles | BVH build s | BVH MiB | ms/frame | Mrays/s | primary Mrays/s | shadow Mrays/s | "
              "ceiling Mrays/s | render/ceiling | primary only: render/ceiling | all AOVs: ms | AOVs/ceiling | AOV ceiling: ms | "
-             "AOVs/AOV ceiling | ceiling in Embree | render/Embree | AOVs/Embree | AOVs/AOV-ceiling Embree | "
+             "AOVs/AOV ceiling | film write: ms | AOVs/(AOV ceiling + film write) | ceiling in Embree | render/Embree | "
+             "AOVs/Embree | AOVs/AOV-ceiling Embree | "
              "1→2 threads | peak MiB | bytes/tri over baseline |\n");
-  fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+             "---:|---:|\n");
   for (const Row& r : rows) {
     fmt::print("| {} | {} | {:.3f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | "
-               "{:.1f} | {:.2f} | {:.0f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f}× | {:.0f} | {:.0f} |\n",
+               "{:.1f} | {:.2f} | {:.2f} | {:.2f} | {:.0f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f}× | {:.0f} | {:.0f} |\n",
                r.label, si(r.triangles), r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays,
                r.shadow_mrays, r.ceiling_mrays, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.aov_ceiling_ms,
-               r.aov_ceiling_ratio, 100.0 * r.ceiling_embree_share, r.embree_ratio, r.aov_embree_ratio,
-               r.aov_ceiling_embree_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle);
+               r.aov_ceiling_ratio, r.film_write_ms, r.aov_film_ceiling_ratio, 100.0 * r.ceiling_embree_share,
+               r.embree_ratio, r.aov_embree_ratio, r.aov_ceiling_embree_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle);
   }
 }
 
@@ -294,13 +369,14 @@ void write_json(const std::string& path, const std::vector<Row>& rows) {
         "\"ratio\": {:.3f}, \"primary_ratio\": {:.3f}, \"aov_ms\": {:.2f}, \"aov_ratio\": {:.3f}, "
         "\"ceiling_embree_share\": {:.3f}, \"embree_ratio\": {:.3f}, \"aov_embree_ratio\": {:.3f}, \"aov_ceiling_ms\": {:.2f}, \"aov_ceiling_ratio\": {:.3f}, "
         "\"aov_ceiling_embree_share\": {:.3f}, \"aov_ceiling_embree_ratio\": {:.3f}, \"blocked_shadow_rays\": {}, "
+        "\"film_write_ms\": {:.2f}, \"aov_film_ceiling_ratio\": {:.3f}, "
         "\"speedup_1_to_2\": {:.3f}, "
         "\"peak_mib\": {:.1f}, "
         "\"bytes_per_triangle\": {:.1f}, \"baseline_mib\": {:.1f}, \"scene_peak_mib\": {:.1f}, \"bvh_peak_mib\": {:.1f}}}{}\n",
         r.label, r.triangles, r.build_s, r.bvh_mib, r.render_ms, r.render_mrays, r.primary_mrays, r.shadow_mrays,
         r.ceiling_mrays, r.ceiling_ms, r.ceiling_primary_ms, r.primary_ms, r.ratio, r.primary_ratio, r.aov_ms, r.aov_ratio, r.ceiling_embree_share, r.embree_ratio, r.aov_embree_ratio,
         r.aov_ceiling_ms, r.aov_ceiling_ratio, r.aov_ceiling_embree_share, r.aov_ceiling_embree_ratio, r.blocked_any_hit,
-        r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
+        r.film_write_ms, r.aov_film_ceiling_ratio, r.speedup, r.peak_mib, r.bytes_per_triangle, r.baseline_mib, r.scene_mib, r.bvh_peak_mib,
         i + 1 < rows.size() ? "," : "");
   }
   out << "]\n";
@@ -432,6 +508,9 @@ int main(int argc, char** argv) {
           throw phongrt::Error("", "bench",
                                fmt::format("{}: a ceiling's share of time in Embree came out {:.3f}", row.label, share));
         }
+      }
+      if (!(row.film_write_ms > 0.0)) {
+        throw phongrt::Error("", "bench", fmt::format("{}: writing the film took {} ms", row.label, row.film_write_ms));
       }
       // The same rays: a ray is blocked by any hit exactly when it has a nearest one.
       if (row.blocked_any_hit != row.blocked_closest_hit) {
