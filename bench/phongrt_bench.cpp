@@ -177,14 +177,17 @@ class FilmWrite {
       tbb::parallel_for(size_t{0}, pieces_.size(), [&](size_t i) {
         const Piece& piece = pieces_[i];
         const std::vector<char>& source = sources_[piece.source];
-        size_t done = 0;
-        for (; done + 64 <= piece.bytes; done += 64) {  // (a source shorter than 64 KiB is its whole layer)
-          const float* from = reinterpret_cast<const float*>(source.data() + (piece.offset + done) % source.size());
+        // Where in the source the piece's next line comes from: wraps at the source's end (a source shorter than
+        // 64 KiB is its whole layer, and never wraps). Not a division a line: that cost the write time.
+        size_t from = piece.offset % source.size(), done = 0;
+        for (; done + 64 <= piece.bytes; done += 64) {
+          const float* in = reinterpret_cast<const float*>(source.data() + from);
           float* to = reinterpret_cast<float*>(piece.to + done);
-          for (int k = 0; k < 4; ++k) _mm_stream_ps(to + 4 * k, _mm_loadu_ps(from + 4 * k));
+          for (int k = 0; k < 4; ++k) _mm_stream_ps(to + 4 * k, _mm_loadu_ps(in + 4 * k));
+          from += 64;
+          if (from == source.size()) from = 0;
         }
-        const size_t tail = (piece.offset + done) % source.size();
-        std::memcpy(piece.to + done, source.data() + tail, piece.bytes - done);
+        std::memcpy(piece.to + done, source.data() + from, piece.bytes - done);
         _mm_sfence();
       });
     });
